@@ -226,10 +226,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     top.add("summary.json", json::to_string(&summary));
     sets.push((root.clone(), top));
 
-    lqr::check_folders(sets.iter().map(|(d, _)| d.as_path()))?;
-    for (dir, fs) in &sets {
-        fs.commit(dir)?;
-    }
+    export::commit_all(&sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>())?;
     outputs::print(&args.common, &summary, || {
         text(&plant, &args, &cost_spec, &entries, &root)
     })?;

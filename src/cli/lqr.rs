@@ -5,6 +5,7 @@
 use super::outputs::{self, ControllerResult};
 use super::Common;
 use crate::error::{Error, Result};
+use crate::export;
 use crate::linalg;
 use crate::plant::Plant;
 use crate::riccati::{self, DareOptions, DareSolution, LqrWeights, Method};
@@ -165,10 +166,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
         let (fs, summary) = outputs::files(&result, &tr, &args.common);
         staged.push((dir, fs, summary));
     }
-    check_folders(staged.iter().map(|(d, _, _)| d.as_path()))?;
-    for (dir, fs, _) in &staged {
-        fs.commit(dir)?;
-    }
+    export::commit_all(&staged.iter().map(|(d, fs, _)| (d.clone(), fs)).collect::<Vec<_>>())?;
     let summaries: Vec<Value> = staged.iter().map(|(_, _, s)| s.clone()).collect();
     let doc = if several {
         Value::Array(summaries.clone())
@@ -183,18 +181,6 @@ pub fn run(args: LqrArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join("\n")
     })?;
-    Ok(())
-}
-
-/// Refuses, before anything of a multi-folder result is written, a destination folder or
-/// one of its ancestors that exists as something other than a directory (so a later
-/// folder cannot fail after earlier ones were committed for that reason).
-pub fn check_folders<'a>(dirs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
-    for dir in dirs {
-        if let Some(p) = dir.ancestors().find(|p| p.exists()).filter(|p| !p.is_dir()) {
-            return Err(Error::output(p, "exists and is not a directory"));
-        }
-    }
     Ok(())
 }
 

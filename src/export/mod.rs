@@ -1,6 +1,13 @@
-//! Exporters, one submodule per format, and atomic writing: every file is written under a
-//! temporary name in its destination folder and renamed into place only after all files
-//! of a result were written, so a reader sees each file whole or not at all.
+//! Exporters, one submodule per format, and atomic writing of result folders.
+//!
+//! A result folder is complete exactly when its `summary.json` (the [`MARKER`]) exists: the
+//! marker lists the folder's files and is the last file renamed into place. [`commit_all`]
+//! writes every file of every folder under a temporary name first (`.NAME.tmp-PID`, synced),
+//! then removes the old markers, renames the new files into place, deletes the files the old
+//! marker listed that the new result does not have, and renames the new markers last. So a
+//! process killed at any moment leaves each folder either with its previous complete result
+//! (marker and all its files), with the new complete result, or with no marker; a visible
+//! file is always whole, from one run or the other.
 
 pub mod csv;
 pub mod json;
@@ -9,6 +16,9 @@ pub mod svg;
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// The file whose presence marks a folder's result as complete; it lists the other files.
+pub const MARKER: &str = "summary.json";
 
 /// A set of files to be written together into one folder.
 #[derive(Debug, Default)]
@@ -28,45 +38,179 @@ impl FileSet {
     pub fn names(&self) -> Vec<String> {
         self.files.iter().map(|(n, _)| n.clone()).collect()
     }
-    /// Writes every file to `dir` atomically: creates `dir`, writes each file to
-    /// `.NAME.tmp-PID`, syncs it, and only when all are written renames them into place,
-    /// in order (so a file listed last, e.g. summary.json, marks a complete set).
-    /// On any error the temporary files are removed and nothing is renamed.
+    /// [`commit_all`] for this one folder.
     pub fn commit(&self, dir: &Path) -> Result<Vec<PathBuf>> {
-        if dir.exists() && !dir.is_dir() {
-            return Err(Error::output(dir, "exists and is not a directory"));
+        commit_all(&[(dir.to_path_buf(), self)])
+    }
+}
+
+/// Writes several folders as one result (see the module documentation for the order).
+/// Before anything is written it refuses a folder, or an ancestor of one, that exists as
+/// something other than a directory, and a file name that is an existing directory. If a
+/// write fails before the first rename, the temporary files are removed and nothing else
+/// has changed. Returns the final paths, folder by folder.
+pub fn commit_all(sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
+    commit_steps(sets, &mut || true)
+}
+
+/// One staged file: its temporary and final path.
+struct Staged {
+    tmp: PathBuf,
+    fin: PathBuf,
+    marker: bool,
+}
+
+/// [`commit_all`] with `go` asked before each change to the file system after the folders
+/// exist; when it answers false the commit stops there without cleaning up, as a killed
+/// process would (used by the tests to check every intermediate state).
+fn commit_steps(sets: &[(PathBuf, &FileSet)], go: &mut dyn FnMut() -> bool) -> Result<Vec<PathBuf>> {
+    for (dir, _) in sets {
+        if let Some(p) = dir.ancestors().find(|p| p.exists()).filter(|p| !p.is_dir()) {
+            return Err(Error::output(p, "exists and is not a directory"));
         }
+    }
+    for (dir, fs) in sets {
         std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, format!("cannot create folder: {e}")))?;
-        let pid = std::process::id();
-        let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
-        let result = (|| {
-            for (name, bytes) in &self.files {
+        for (name, _) in &fs.files {
+            if dir.join(name).is_dir() {
+                return Err(Error::output(dir.join(name), "is a directory"));
+            }
+            remove_dead_temporaries(dir, name);
+        }
+    }
+    let pid = std::process::id();
+    let mut staged: Vec<Vec<Staged>> = Vec::new();
+    let mut stale: Vec<Vec<PathBuf>> = Vec::new();
+    let mut written: Vec<PathBuf> = Vec::new();
+    let result = (|| {
+        for (dir, fs) in sets {
+            let mut folder = Vec::new();
+            for (name, bytes) in &fs.files {
                 let fin = dir.join(name);
                 let tmp = dir.join(format!(".{name}.tmp-{pid}"));
-                staged.push((tmp.clone(), fin.clone()));
+                if !go() {
+                    return Ok(false);
+                }
+                written.push(tmp.clone());
                 let mut f =
                     std::fs::File::create(&tmp).map_err(|e| Error::output(&fin, format!("cannot write: {e}")))?;
                 f.write_all(bytes)
                     .and_then(|_| f.sync_all())
                     .map_err(|e| Error::output(&fin, format!("cannot write: {e}")))?;
+                folder.push(Staged {
+                    tmp,
+                    fin,
+                    marker: name == MARKER,
+                });
             }
-            for (_, fin) in &staged {
-                if fin.is_dir() {
-                    return Err(Error::output(fin, "is a directory"));
-                }
-            }
-            Ok(())
-        })();
-        if let Err(e) = result {
-            for (tmp, _) in &staged {
+            let has_marker = folder.iter().any(|s| s.marker);
+            let new: Vec<&str> = fs.files.iter().map(|(n, _)| n.as_str()).collect();
+            stale.push(if has_marker { stale_files(dir, &new) } else { vec![] });
+            staged.push(folder);
+        }
+        Ok(true)
+    })();
+    match result {
+        Err(e) => {
+            for tmp in &written {
                 let _ = std::fs::remove_file(tmp);
             }
             return Err(e);
         }
-        for (tmp, fin) in &staged {
-            std::fs::rename(tmp, fin).map_err(|e| Error::output(fin, format!("cannot rename into place: {e}")))?;
+        Ok(false) => return Ok(vec![]),
+        Ok(true) => {}
+    }
+    let rename = |s: &Staged| {
+        std::fs::rename(&s.tmp, &s.fin).map_err(|e| Error::output(&s.fin, format!("cannot rename into place: {e}")))
+    };
+    // 1. The old results stop being complete.
+    for ((dir, _), folder) in sets.iter().zip(&staged) {
+        let old = dir.join(MARKER);
+        if folder.iter().any(|s| s.marker) && old.is_file() {
+            if !go() {
+                return Ok(vec![]);
+            }
+            std::fs::remove_file(&old).map_err(|e| Error::output(&old, format!("cannot remove: {e}")))?;
         }
-        Ok(staged.into_iter().map(|(_, f)| f).collect())
+    }
+    // 2. The new files replace the old ones; files only the old result had are removed.
+    for (folder, old) in staged.iter().zip(&stale) {
+        for s in folder.iter().filter(|s| !s.marker) {
+            if !go() {
+                return Ok(vec![]);
+            }
+            rename(s)?;
+        }
+        for f in old {
+            if !go() {
+                return Ok(vec![]);
+            }
+            std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
+        }
+    }
+    // 3. The markers, in folder order: each folder's result is now complete.
+    for folder in &staged {
+        for s in folder.iter().filter(|s| s.marker) {
+            if !go() {
+                return Ok(vec![]);
+            }
+            rename(s)?;
+        }
+    }
+    for (dir, _) in sets {
+        // Makes the renames durable where the platform allows opening a folder.
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    Ok(staged.into_iter().flatten().map(|s| s.fin).collect())
+}
+
+/// Files listed in `dir`'s current marker that the new result (`new` names) does not
+/// contain: plain names of regular files only, so a marker can never point elsewhere.
+fn stale_files(dir: &Path, new: &[&str]) -> Vec<PathBuf> {
+    let Ok(text) = std::fs::read_to_string(dir.join(MARKER)) else {
+        return vec![];
+    };
+    let Ok(doc) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return vec![];
+    };
+    let Some(list) = doc.get("files").and_then(|f| f.as_array()) else {
+        return vec![];
+    };
+    list.iter()
+        .filter_map(|v| v.as_str())
+        .filter(|n| plain_name(n) && *n != MARKER && !new.contains(n))
+        .map(|n| dir.join(n))
+        .filter(|p| p.symlink_metadata().is_ok_and(|m| m.is_file()))
+        .collect()
+}
+
+/// A single path component that is not hidden: no separators, not `.` or `..`.
+fn plain_name(n: &str) -> bool {
+    !n.is_empty() && !n.starts_with('.') && !n.contains(['/', '\\']) && Path::new(n).components().count() == 1
+}
+
+/// Removes `.NAME.tmp-PID` files left in `dir` by a process that no longer runs (killed
+/// mid-commit). Only where `/proc` tells which processes run; elsewhere they stay.
+fn remove_dead_temporaries(dir: &Path, name: &str) {
+    let proc = Path::new("/proc/self");
+    if !proc.exists() {
+        return;
+    }
+    let prefix = format!(".{name}.tmp-");
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = file.to_str().and_then(|f| f.strip_prefix(&prefix)) else {
+            continue;
+        };
+        if pid
+            .parse::<u32>()
+            .is_ok_and(|p| p != std::process::id() && !Path::new("/proc").join(pid).exists())
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
     }
 }
 
@@ -119,6 +263,148 @@ mod tests {
         names.sort();
         assert_eq!(names, ["summary.json", "x.csv"]);
         assert_eq!(std::fs::read_to_string(out.join("x.csv")).unwrap(), "1\n");
+    }
+
+    /// Names and contents of the visible (not hidden) files of `dir`.
+    fn visible(dir: &Path) -> std::collections::BTreeMap<String, String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| !e.file_name().to_string_lossy().starts_with('.') && e.path().is_file())
+            .map(|e| {
+                (
+                    e.file_name().into_string().unwrap(),
+                    std::fs::read_to_string(e.path()).unwrap(),
+                )
+            })
+            .collect()
+    }
+
+    /// A result as a commit would write it: the marker lists the files.
+    fn result(tag: &str, names: &[&str]) -> FileSet {
+        let mut fs = FileSet::new();
+        for n in names {
+            fs.add(*n, format!("{tag} {n}"));
+        }
+        let mut all: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        all.push(MARKER.into());
+        fs.add(MARKER, serde_json::json!({"run": tag, "files": all}).to_string());
+        fs
+    }
+
+    /// Checks the commit contract in one folder: every visible file is whole and from the
+    /// old or the new run (or the user's own); with a marker present, the folder holds
+    /// exactly the files that marker lists, all from the marker's run.
+    fn check_folder(dir: &Path, user: &str) -> Option<String> {
+        let files = visible(dir);
+        assert_eq!(
+            files.get("notes.txt").map(String::as_str),
+            Some(user),
+            "the user's file is untouched"
+        );
+        for (n, text) in files.iter().filter(|(n, _)| *n != "notes.txt" && *n != MARKER) {
+            assert!(
+                text == &format!("old {n}") || text == &format!("new {n}"),
+                "{n}: {text:?}"
+            );
+        }
+        let marker = files.get(MARKER)?;
+        let doc: serde_json::Value = serde_json::from_str(marker).expect("the marker is whole");
+        let run = doc["run"].as_str().unwrap().to_string();
+        let mut listed: Vec<String> = doc["files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect();
+        listed.push("notes.txt".into());
+        listed.sort();
+        let present: Vec<String> = files.keys().cloned().collect();
+        assert_eq!(present, listed, "a marked folder holds exactly its marker's files");
+        for n in files.keys().filter(|n| *n != "notes.txt" && *n != MARKER) {
+            assert_eq!(files[n], format!("{run} {n}"), "{n} is from the marker's run");
+        }
+        Some(run)
+    }
+
+    #[test]
+    fn a_commit_stopped_at_any_step_leaves_the_old_result_the_new_one_or_no_marker() {
+        // Old result: a.csv, b.csv, old.svg; new result: a.csv, b.csv, c.csv (old.svg stale).
+        // Two folders, as `compare` writes them (a subfolder, then the top folder).
+        let old_names = ["a.csv", "b.csv", "old.svg"];
+        let new_names = ["a.csv", "b.csv", "c.csv"];
+        let mut seen = std::collections::BTreeSet::new();
+        let mut stop = 0;
+        loop {
+            let root = tempfile::tempdir().unwrap();
+            let dirs = [root.path().join("top/sub"), root.path().join("top")];
+            let old = [result("old", &old_names), result("old", &old_names)];
+            commit_all(&[(dirs[0].clone(), &old[0]), (dirs[1].clone(), &old[1])]).unwrap();
+            for d in &dirs {
+                std::fs::write(d.join("notes.txt"), "mine").unwrap();
+            }
+            let new = [result("new", &new_names), result("new", &new_names)];
+            let mut steps = 0;
+            let finished = !commit_steps(&[(dirs[0].clone(), &new[0]), (dirs[1].clone(), &new[1])], &mut || {
+                steps += 1;
+                steps <= stop
+            })
+            .unwrap()
+            .is_empty();
+            let runs: Vec<Option<String>> = dirs.iter().map(|d| check_folder(d, "mine")).collect();
+            // The top folder is marked new only once the subfolder is.
+            if runs[1].as_deref() == Some("new") {
+                assert_eq!(runs[0].as_deref(), Some("new"), "stopped after {stop} steps");
+            }
+            seen.insert(runs.clone());
+            if finished {
+                assert_eq!(runs, [Some("new".to_string()), Some("new".to_string())]);
+                let hidden: Vec<_> = std::fs::read_dir(&dirs[1])
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name().into_string().unwrap())
+                    .filter(|n| n.starts_with('.'))
+                    .collect();
+                assert!(hidden.is_empty(), "{hidden:?}");
+                break;
+            }
+            stop += 1;
+        }
+        // 8 temporary files, 2 marker removals, 6 renames, 2 stale removals, 2 markers.
+        assert_eq!(stop, 20);
+        let old = Some("old".to_string());
+        let new = Some("new".to_string());
+        assert!(seen.contains(&vec![old.clone(), old.clone()]));
+        assert!(seen.contains(&vec![None, None]));
+        assert!(seen.contains(&vec![new.clone(), None]));
+        assert!(seen.contains(&vec![new.clone(), new.clone()]));
+    }
+
+    #[test]
+    fn temporaries_of_a_dead_process_are_removed_by_the_next_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        // PIDs above the kernel's pid_max (2^22) never run.
+        std::fs::write(dir.path().join(".a.csv.tmp-99999999"), "partial").unwrap();
+        std::fs::write(dir.path().join(".other.tmp-99999999"), "not ours to judge").unwrap();
+        let mut fs = FileSet::new();
+        fs.add("a.csv", "1\n");
+        fs.commit(dir.path()).unwrap();
+        assert!(!dir.path().join(".a.csv.tmp-99999999").exists());
+        assert!(dir.path().join(".other.tmp-99999999").exists());
+    }
+
+    #[test]
+    fn a_marker_cannot_make_a_commit_delete_outside_its_folder() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("out");
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(root.path().join("precious"), "keep").unwrap();
+        std::fs::write(dir.join(".hidden"), "keep").unwrap();
+        let listed = ["../precious", ".hidden", "/etc/passwd", "", "."];
+        std::fs::write(dir.join(MARKER), serde_json::json!({"files": listed}).to_string()).unwrap();
+        result("new", &["a.csv"]).commit(&dir).unwrap();
+        assert_eq!(std::fs::read_to_string(root.path().join("precious")).unwrap(), "keep");
+        assert_eq!(std::fs::read_to_string(dir.join(".hidden")).unwrap(), "keep");
+        assert!(Path::new("/etc/passwd").exists());
     }
 
     #[test]
