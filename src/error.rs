@@ -71,13 +71,20 @@ impl Error {
         }
     }
 
-    /// Shorthand for a plant-file error.
+    /// Shorthand for a plant-file error. Control characters in the parts (a quoted TOML
+    /// key or a file name may hold a newline or a terminal escape) are shown escaped, so
+    /// the message stays one printable line.
     pub fn plant(file: &str, field: impl Into<String>, problem: impl Into<String>) -> Self {
         Error::Plant {
-            file: file.to_string(),
-            field: field.into(),
-            problem: problem.into(),
+            file: printable(file),
+            field: printable(&field.into()),
+            problem: printable(&problem.into()),
         }
+    }
+
+    /// The message as printed: [`printable`] (one line whatever the input put in it).
+    pub fn message(&self) -> String {
+        printable(&self.to_string())
     }
 
     /// Shorthand for an output error.
@@ -86,5 +93,39 @@ impl Error {
             path: path.into(),
             problem: problem.to_string(),
         }
+    }
+}
+
+/// `s` with every control character (newline, carriage return, escape, …) replaced by its
+/// Rust escape (`\n`, `\u{1b}`), so user text inside a message cannot break it into lines
+/// or drive the terminal.
+pub fn printable(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_with_control_characters_stay_one_printable_line() {
+        let e = Error::plant("a\nb.toml", "V\u{1b}[2J\nx", "unknown field");
+        assert_eq!(e.to_string(), r"a\nb.toml: V\u{1b}[2J\nx: unknown field");
+        assert_eq!(
+            Error::Usage("--lqr: bad token \"Q=\r\"".into()).message(),
+            r#"--lqr: bad token "Q=\r""#
+        );
+        assert_eq!(printable("θ ≤ 0.5 · δ"), "θ ≤ 0.5 · δ");
     }
 }

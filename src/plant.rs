@@ -594,7 +594,7 @@ pub fn require_unstable_modes_controllable(
 fn not_stabilizable(mode: &linalg::PbhMode, origin: &str) -> Error {
     let z = mode.eigenvalue;
     Error::NotStabilizable {
-        file: origin.to_string(),
+        file: crate::error::printable(origin),
         problem: format!(
             "the mode at {} (|λ| = {:.6}) is uncontrollable (PBH: relative σ_min = {:.1e} ≤ {:.0e})",
             format_complex(z),

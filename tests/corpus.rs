@@ -40,6 +40,10 @@ fn run_case(name: &str, file: Option<(&str, &[u8])>, args: &[String], code: i32,
     );
     assert_eq!(err.lines().count(), 1, "{name}: {err}");
     assert!(
+        !err[..err.len() - 1].chars().any(char::is_control),
+        "{name}: a control character reaches the terminal: {err:?}"
+    );
+    assert!(
         err.starts_with("ngdctl: error: ") && err.ends_with('\n'),
         "{name}: {err}"
     );

@@ -8,6 +8,6 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     match ngdctl::plant::parse(text, "fuzz.toml").and_then(|spec| ngdctl::plant::validate(spec, "fuzz.toml")) {
         Ok(p) => assert!(p.n() >= 1 && p.n() <= ngdctl::plant::MAX_DIM),
-        Err(e) => assert!(!e.to_string().contains('\n'), "multi-line error: {e}"),
+        Err(e) => assert!(!e.to_string().chars().any(char::is_control), "error with a control character: {e:?}"),
     }
 });

@@ -127,7 +127,7 @@ impl Common {
         }
         let plant = crate::plant::load(self.plant.as_deref())?;
         for w in &plant.warnings {
-            eprintln!("ngdctl: warning: {w}");
+            eprintln!("ngdctl: warning: {}", crate::error::printable(&w.to_string()));
         }
         Ok(plant)
     }
@@ -142,7 +142,7 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("ngdctl: error: {e}");
+            eprintln!("ngdctl: error: {}", e.message());
             e.exit_code()
         }
     }
@@ -172,7 +172,7 @@ fn usage_error(e: clap::Error) -> i32 {
         .collect();
     let msg = msg.join(" ");
     let msg = msg.strip_prefix("error: ").unwrap_or(&msg);
-    eprintln!("ngdctl: error: {msg} (see ngdctl --help)");
+    eprintln!("ngdctl: error: {} (see ngdctl --help)", crate::error::printable(msg));
     2
 }
 
