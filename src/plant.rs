@@ -55,6 +55,10 @@ pub struct Plant {
     pub origin: String,
     /// Non-fatal findings (e.g. an uncontrollable but stable mode).
     pub warnings: Vec<String>,
+    /// The uncontrollable (necessarily stable) modes of (A, B) by the PBH test of
+    /// [`uncontrollable_modes`]; empty for a controllable plant. No gain moves them, so they
+    /// decide whether Theorem 1 is feasible (docs/theory.md (d)).
+    pub uncontrollable: Vec<linalg::PbhMode>,
     /// For a `time = "continuous"` file: the given Ac, Bc, Wc from which a, b, w were
     /// obtained by zero-order hold; `None` for a discrete-time file.
     pub discretisation: Option<Discretisation>,
@@ -487,8 +491,9 @@ pub fn validate(spec: PlantSpec, origin: &str) -> Result<Plant> {
         Some(v) => DVector::from_vec(v),
         None => DVector::from_element(n, DEFAULT_X0),
     };
-    let warnings = check_stabilizable(&a, &b, origin, discretisation.is_some())?;
+    let (warnings, uncontrollable) = check_stabilizable(&a, &b, origin, discretisation.is_some())?;
     Ok(Plant {
+        uncontrollable,
         name,
         description: spec.description,
         sample_time: ts,
@@ -535,8 +540,9 @@ pub fn uncontrollable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<li
         .collect())
 }
 
-/// (Â, B̂) of [`uncontrollable_modes`]: (A, B) in balanced state and input units.
-fn pbh_units(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+/// (Â, B̂) of [`uncontrollable_modes`]: (A, B) in balanced state and input units. Also
+/// used for observability (the PBH test of (Aᵀ, Q)) by the DARE's weight checks.
+pub(crate) fn pbh_units(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
     let no_noise = DMatrix::zeros(a.nrows(), a.nrows());
     let (ab, mut bb, _) = crate::ngd::recovery::Scaling::balance(a, b, &no_noise).apply(a, b, &no_noise);
     // Input units are free too: give each column of B̂ the norm of Â (a power of two near
@@ -606,9 +612,15 @@ fn not_stabilizable(mode: &linalg::PbhMode, origin: &str) -> Error {
 }
 
 /// [`require_stabilizable`] for a plant file: a numerical failure becomes a plant-file error
-/// on "A, B", and each uncontrollable stable mode becomes a warning. For a continuous-time
-/// file the modes are those of the ZOH discretisation, and the messages say so.
-fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, origin: &str, discretised: bool) -> Result<Vec<String>> {
+/// on "A, B", and each uncontrollable stable mode becomes a warning (returned with the
+/// modes). For a continuous-time file the modes are those of the ZOH discretisation, and
+/// the messages say so.
+fn check_stabilizable(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    origin: &str,
+    discretised: bool,
+) -> Result<(Vec<String>, Vec<linalg::PbhMode>)> {
     let of = if discretised {
         " of the zero-order-hold discretisation (Ad, Bd)"
     } else {
@@ -622,7 +634,7 @@ fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, origin: &str, discreti
         e @ Error::NotStabilizable { .. } => e,
         e => Error::plant(origin, "A, B", e.to_string()),
     })?;
-    Ok(stable
+    let warnings = stable
         .iter()
         .map(|mode| {
             format!(
@@ -630,7 +642,8 @@ fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, origin: &str, discreti
                 format_complex(mode.eigenvalue)
             )
         })
-        .collect())
+        .collect();
+    Ok((warnings, stable))
 }
 
 /// `a+bi` with 6 significant digits.

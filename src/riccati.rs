@@ -23,8 +23,10 @@ pub const DEF_TOL: f64 = 1e-12;
 /// Largest final relative residual accepted as converged when `tol` is not reached.
 pub const ACCEPT_RESIDUAL: f64 = 1e-9;
 
-/// Doubling stops after this many consecutive passes without a new best residual.
+/// Doubling stops after this many consecutive judged passes without a new best residual.
 const STALL_PASSES: usize = 3;
+/// Relative change of the doubling iterate below which its residual is judged.
+const SETTLED: f64 = 1e-6;
 
 /// Plain iteration stops after this many consecutive steps without a new best residual.
 const STALL_STEPS: usize = 1000;
@@ -311,7 +313,11 @@ fn validate(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &LqrWeights) -> Result<()> {
     } else {
         Vec::new()
     };
-    for mode in linalg::pbh_modes_at(&a.transpose(), &w.q, &on_circle)? {
+    // In balanced units, as the stabilizability test: observability does not depend on
+    // the state units, but the relative σ_min does (tests/properties.rs found integrator
+    // chains in units 10^±3 apart called unobservable by a generic Q).
+    let (at, qt) = crate::plant::pbh_units(&a.transpose(), &w.q);
+    for mode in linalg::pbh_modes_at(&at, &qt, &on_circle)? {
         let z = mode.eigenvalue;
         if (z.norm() - 1.0).abs() <= UNIT_CIRCLE_TOL && mode.relative_sigma_min <= linalg::PBH_TOL {
             return usage(format!(
@@ -344,32 +350,54 @@ fn doubling(
     let mut h = q.clone();
     let mut ak = a.clone();
     let mut best = (h.clone(), dare_residual(a, b, q, r, &h)?);
+    let mut best_stabilizes = stabilizes(a, b, r, &h);
     let (mut passes, mut stall) = (0, 0);
-    while best.1 > opts.tol && passes < opts.max_passes && stall < STALL_PASSES {
+    while (best.1 > opts.tol || !best_stabilizes) && passes < opts.max_passes && stall < STALL_PASSES {
         let lu = (DMatrix::identity(n, n) + &g * &h).lu();
         let singular = || Error::Numerical(format!("doubling pass {}: I + GH is singular", passes + 1));
         let w_a = lu.solve(&ak).ok_or_else(singular)?;
         let w_g = lu.solve(&g).ok_or_else(singular)?;
         let a_next = &ak * &w_a;
         g = linalg::symmetrize(&(&g + &ak * w_g * ak.transpose()));
-        h = linalg::symmetrize(&(&h + ak.transpose() * &h * w_a));
+        let h_next = linalg::symmetrize(&(&h + ak.transpose() * &h * w_a));
         ak = a_next;
         passes += 1;
-        if !(linalg::all_finite(&h) && linalg::all_finite(&g) && linalg::all_finite(&ak)) {
+        if !(linalg::all_finite(&h_next) && linalg::all_finite(&g) && linalg::all_finite(&ak)) {
             return Err(Error::Numerical(format!(
                 "DARE (doubling): non-finite iterate at pass {passes} (best relative residual {:.3e})",
                 best.1
             )));
         }
-        let res = dare_residual(a, b, q, r, &h)?;
-        if res < best.1 {
-            best = (h.clone(), res);
-            stall = 0;
-        } else {
-            stall += 1;
+        // The residual of H_k is not monotone while A_k still matters (it can grow for
+        // several passes before the quadratic phase), so it is only judged once the
+        // iterates settle: ‖H_k+1 − H_k‖ ≤ SETTLED·‖H_k+1‖, or every 8th pass.
+        let change = (&h_next - &h).norm() / h_next.norm().max(f64::MIN_POSITIVE);
+        h = h_next;
+        if change <= SETTLED || passes % 8 == 0 {
+            let res = dare_residual(a, b, q, r, &h)?;
+            if res < best.1 || !best_stabilizes {
+                // A small residual is not enough: while a slow closed-loop mode has not
+                // converged, H can sit for many passes near a non-stabilizing solution of
+                // the DARE (found by tests/properties.rs: a weakly controllable integrator).
+                // Such an iterate is not a result, and waiting for it is not a stall.
+                if stabilizes(a, b, r, &h) {
+                    best = (h.clone(), res);
+                    best_stabilizes = true;
+                    stall = 0;
+                }
+            } else {
+                stall += 1;
+            }
         }
     }
     Ok((best.0, passes, best.1))
+}
+
+/// Whether the gain of P stabilizes: ρ(A + B K(P)) < 1.
+fn stabilizes(a: &DMatrix<f64>, b: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> bool {
+    lqr_gain(a, b, r, p)
+        .and_then(|k| linalg::spectral_radius(&(a + b * k)))
+        .is_ok_and(|rho| rho < 1.0)
 }
 
 /// Plain iteration P ← F(P) from P₀ = Q; the residual of P is ‖F(P) − P‖, so it costs
@@ -383,18 +411,26 @@ fn plain(
     opts: &DareOptions,
 ) -> Result<(DMatrix<f64>, usize, f64)> {
     let mut p = q.clone();
-    let mut best: Option<(DMatrix<f64>, f64)> = None;
+    let mut best: Option<(DMatrix<f64>, f64, bool)> = None;
     let (mut steps, mut stall) = (0, 0);
     loop {
         let f = riccati_map(a, b, q, r, &p)?;
         let res = relative_residual(&f, &p);
-        if best.as_ref().map_or(true, |(_, r0)| res < *r0) {
-            best = Some((p, res));
+        // As in the doubling: an iterate near a non-stabilizing solution can have a tiny
+        // residual for many steps; a stabilizing one is preferred, and only a stabilizing
+        // best can stall. Stability is checked only for candidates that could be accepted.
+        let stable = res <= ACCEPT_RESIDUAL.max(opts.tol) && stabilizes(a, b, r, &p);
+        let better = match &best {
+            None => true,
+            Some((_, r0, s0)) => (stable && !s0) || (stable == *s0 && res < *r0),
+        };
+        if better {
+            best = Some((p, res, stable));
             stall = 0;
-        } else {
+        } else if best.as_ref().is_some_and(|b| b.2) {
             stall += 1;
         }
-        if res <= opts.tol || steps >= opts.max_plain_steps || stall >= STALL_STEPS {
+        if (res <= opts.tol && stable) || steps >= opts.max_plain_steps || stall >= STALL_STEPS {
             break;
         }
         if !linalg::all_finite(&f) {
@@ -406,7 +442,7 @@ fn plain(
         p = linalg::symmetrize(&f);
         steps += 1;
     }
-    let (p, res) = best.expect("at least one residual evaluated");
+    let (p, res, _) = best.expect("at least one residual evaluated");
     Ok((p, steps, res))
 }
 

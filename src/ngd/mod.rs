@@ -247,6 +247,7 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
         params,
         "constructive (eigenvector basis, no solver)",
         &opts.tolerances,
+        None,
     )
     .map(|(_, d)| d)
     {
@@ -322,8 +323,10 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
     })
 }
 
-/// The solver-free point of [`construct`] for the gain K, certified: the attempt record, and
-/// the design (its `attempts` holding just that record) or the certificate's reason.
+/// The solver-free point of [`construct`] for the gain K (u = K x, original coordinates),
+/// certified on the original data: the attempt record, and the design (its `attempts`
+/// holding just that record) or the certificate's reason. With a `scaling` the point is
+/// built for the balanced plant and mapped back exactly, like a balanced solver step.
 /// None when no point can be built (complex or defective spectrum of A + BK).
 fn constructive(
     plant: &Plant,
@@ -331,9 +334,16 @@ fn constructive(
     params: NgdParams,
     label: &'static str,
     tol: &Tolerances,
+    scaling: Option<&recovery::Scaling>,
 ) -> Option<(Attempt, std::result::Result<NgdDesign, String>)> {
     let t0 = Instant::now();
-    let (y, f, sigma, m) = construct(plant, k, params.alpha)?;
+    let (y, f, sigma, m) = match scaling {
+        None => construct(plant, k, params.alpha)?,
+        Some(s) => {
+            let (y, f, sigma, m) = construct(&s.plant(plant), &s.gain_to_scaled(k), params.alpha)?;
+            s.unscale(&y, &f, &sigma, &m)
+        }
+    };
     let result = finish(plant, params, y, f, sigma, m, Some(k), tol);
     let attempt = Attempt {
         settings: SolverConfig {
@@ -341,20 +351,64 @@ fn constructive(
             direct_solve_method: "none",
             static_regularization_constant: 0.0,
             max_iter: 0,
-            balanced: false,
+            balanced: scaling.is_some(),
         },
         status: "Constructed".into(),
         iterations: 0,
         solve_time: t0.elapsed().as_secs_f64(),
         certified: Some(result.is_ok()),
         failure: result.as_ref().err().cloned(),
-        scaling: None,
+        scaling: scaling.cloned(),
     };
     let result = result.map(|mut d| {
         d.attempts = vec![attempt.clone()];
         d
     });
     Some((attempt, result))
+}
+
+/// What the theory says about feasibility before any solver runs (docs/theory.md): every
+/// NGD closed loop has a real spectrum inside √λ ((a)), no gain moves an uncontrollable
+/// mode, and with those modes real and inside √λ Theorem 1 is feasible ((d); for a
+/// controllable plant: every λ ∈ (0, 1)).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Feasibility {
+    /// Feasible (every uncontrollable mode real and strictly inside √λ, or none), unless
+    /// the uncontrollable block is defective, which no tolerance-free test tells.
+    Feasible,
+    /// Infeasible, with the reason: an uncontrollable mode is complex or outside √λ.
+    Infeasible(String),
+    /// An uncontrollable mode within rounding of √λ or of the real axis: the solver decides.
+    Undecided,
+}
+
+/// Relative margin of [`feasibility`]: |Im μ| above it is complex, below 1e-3 of it real;
+/// |μ| beyond √λ·(1 ± it) is outside (inside).
+const FEASIBILITY_MARGIN: f64 = 1e-6;
+
+/// [`Feasibility`] of Theorem 1 for the plant's uncontrollable modes and λ.
+pub fn feasibility(plant: &Plant, lambda: f64) -> Feasibility {
+    let r = lambda.sqrt();
+    let mut verdict = Feasibility::Feasible;
+    for mode in &plant.uncontrollable {
+        let z = mode.eigenvalue;
+        let at = crate::plant::format_complex(z);
+        if z.im.abs() > FEASIBILITY_MARGIN * z.norm().max(1e-300) {
+            return Feasibility::Infeasible(format!(
+                "the uncontrollable mode at {at} is complex, and no gain moves it, but every NGD closed loop has a real spectrum (docs/theory.md (a))"
+            ));
+        }
+        if z.norm() > r * (1.0 + FEASIBILITY_MARGIN) {
+            return Feasibility::Infeasible(format!(
+                "the uncontrollable mode at {at} has |λ| = {:.9} > sqrt(lambda) = {r:.9}, and no gain moves it",
+                z.norm()
+            ));
+        }
+        if z.im.abs() > 1e-3 * FEASIBILITY_MARGIN * z.norm() || z.norm() > r * (1.0 - FEASIBILITY_MARGIN) {
+            verdict = Feasibility::Undecided;
+        }
+    }
+    verdict
 }
 
 /// Solves Theorem 1 (optionally with F = K Y) and certifies, walking the retry sequence;
@@ -369,6 +423,16 @@ fn solve(
     opts: &DesignOptions,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> Result<NgdDesign> {
+    let at = format!("alpha = {}, lambda = {}", params.alpha, params.lambda);
+    let structure = match fixed_gain {
+        None => feasibility(plant, params.lambda),
+        Some(_) => Feasibility::Undecided,
+    };
+    if let Feasibility::Infeasible(reason) = &structure {
+        return Err(Error::Infeasible(format!(
+            "Theorem 1 has no solution for {at}: {reason}"
+        )));
+    }
     let mut attempts: Vec<Attempt> = Vec::new();
     let mut infeasible = false;
     let mut almost_infeasible = false;
@@ -449,10 +513,22 @@ fn solve(
         }
     }
     if fixed_gain.is_none() {
-        for (label, chebyshev, c) in recovery::PLACEMENTS {
+        // Balanced units first (better conditioned eigenvectors for badly scaled plants).
+        let scalings = match balance.is_identity() {
+            true => vec![None],
+            false => vec![Some(&balance), None],
+        };
+        let tries = recovery::PLACEMENTS
+            .into_iter()
+            .flat_map(|p| scalings.iter().map(move |s| (p, *s)));
+        for ((label, chebyshev, c), scaling) in tries {
             let poles = recovery::placement_poles(plant.n(), params.lambda, chebyshev, c);
-            let Some((attempt, result)) = recovery::placement_gain(plant, &poles)
-                .and_then(|k| constructive(plant, &k, params, label, &opts.tolerances))
+            let gain = match scaling {
+                None => recovery::placement_gain(plant, &poles),
+                Some(s) => recovery::placement_gain(&s.plant(plant), &poles).map(|k| s.gain_from_scaled(&k)),
+            };
+            let Some((attempt, result)) =
+                gain.and_then(|k| constructive(plant, &k, params, label, &opts.tolerances, scaling))
             else {
                 continue;
             };
@@ -465,14 +541,25 @@ fn solve(
             }
         }
     }
-    let infeasible = infeasible || almost_infeasible;
+    let claimed_infeasible = infeasible || almost_infeasible;
     let tried = attempts
         .iter()
-        .map(|a| format!("{} → {}", a.settings.label, a.status))
+        .map(|a| match (a.status.as_str(), a.settings.balanced) {
+            ("Constructed", true) => format!("{}, balanced data → {}", a.settings.label, a.status),
+            _ => format!("{} → {}", a.settings.label, a.status),
+        })
         .collect::<Vec<_>>()
         .join(", ");
-    let at = format!("alpha = {}, lambda = {}", params.alpha, params.lambda);
-    Err(if infeasible {
+    Err(if claimed_infeasible && structure == Feasibility::Feasible {
+        Error::SolverFailed(format!(
+            "no certified point for {at}, although Theorem 1 is feasible here ({}; docs/theory.md (d)); Clarabel's report of infeasibility is a numerical failure (tried: {tried})",
+            if plant.uncontrollable.is_empty() {
+                "the plant is controllable".to_string()
+            } else {
+                "every uncontrollable mode is real and inside sqrt(lambda)".to_string()
+            }
+        ))
+    } else if claimed_infeasible {
         Error::Infeasible(format!(
             "Theorem 1 has no solution for {at} (Clarabel certificate of primal infeasibility; tried: {tried})"
         ))

@@ -123,6 +123,17 @@ impl Scaling {
         DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / self.s_in[i] * self.t[j])
     }
 
+    /// A gain of the scaled coordinates in the original ones: K = S K̂ T⁻¹.
+    pub fn gain_from_scaled(&self, k: &DMatrix<f64>) -> DMatrix<f64> {
+        DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] * self.s_in[i] / self.t[j])
+    }
+
+    /// The plant in the scaled coordinates (same names and metadata).
+    pub fn plant(&self, p: &Plant) -> Plant {
+        let (a, b, w) = self.apply(&p.a, &p.b, &p.w);
+        Plant { a, b, w, ..p.clone() }
+    }
+
     /// Maps a point of the scaled problem back: (s·TŶTᵀ, s·SF̂Tᵀ, s·TΣ̂Tᵀ, s·TM̂Tᵀ).
     pub fn unscale(
         &self,

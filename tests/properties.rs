@@ -1,0 +1,246 @@
+//! Property tests over random stabilizable plants (issue 8): n from 1 to 16, m from 1 to n,
+//! three families, random α, λ and noise scale. Every NGD design must end certified, and
+//! the certificate is re-verified here from Y, F, Σ, M and K alone (tests/support/verify.rs);
+//! otherwise the design must fail with a one-line message and exit code 6 (no certified
+//! point) or 5 (infeasible), and 5 only where the theory does not say Theorem 1 is feasible
+//! (`ngd::feasibility`). Every LQR solve must meet the documented residual bound,
+//! recomputed here from P.
+//!
+//! Cases: see [`test_config`] (fixed seed; 40 designs, 200 LQR solves). A failing case prints
+//! its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
+
+mod common;
+#[path = "support/verify.rs"]
+mod verify;
+
+use nalgebra::DMatrix;
+use ngdctl::ngd::{self, NgdParams};
+use ngdctl::plant::{MatrixOrScalar, Plant, PlantSpec};
+use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// `cases` cases from a fixed seed, so CI runs the same plants every time;
+/// `NGDCTL_PROPTEST_CASES=N` changes the count and `NGDCTL_PROPTEST_SEED=S` the seed
+/// (`random`: a new one each run, printed by proptest on failure).
+fn test_config(cases: u32) -> ProptestConfig {
+    use proptest::test_runner::RngSeed;
+    let cases = std::env::var("NGDCTL_PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(cases);
+    let rng_seed = match std::env::var("NGDCTL_PROPTEST_SEED").as_deref() {
+        Ok("random") => RngSeed::Random,
+        Ok(s) => RngSeed::Fixed(s.parse().expect("NGDCTL_PROPTEST_SEED: a u64 or random")),
+        Err(_) => RngSeed::Fixed(20261213),
+    };
+    ProptestConfig {
+        cases,
+        rng_seed,
+        ..ProptestConfig::default()
+    }
+}
+
+/// How a random plant is built.
+#[derive(Debug, Clone, Copy)]
+enum Family {
+    /// Gaussian A with spectral radius ≈ s ∈ [0.5, 1.3] and Gaussian B: controllable.
+    Generic,
+    /// A block-triangular plant whose last ⌈n/3⌉ states B cannot reach, with a stable
+    /// uncontrollable block (|modes| ≤ 0.8; symmetric, so real, or not): stabilizable, and
+    /// NGD-feasible only when those modes are real and within √λ.
+    Uncontrollable { symmetric: bool },
+    /// A chain of discretised integrators in states scaled by 10^[−3, 3]: controllable and
+    /// badly scaled (the case the balancing steps exist for).
+    ScaledChain,
+}
+
+fn gaussian(rng: &mut ChaCha8Rng, r: usize, c: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(r, c, |_, _| rng.sample::<f64, _>(StandardNormal))
+}
+
+/// (A, B, W) of the family for a seed.
+fn plant(n: usize, m: usize, family: Family, seed: u64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (a, b) = match family {
+        Family::Generic => {
+            let s: f64 = rng.gen_range(0.5..1.3);
+            (
+                gaussian(&mut rng, n, n) * (s / (n as f64).sqrt()),
+                gaussian(&mut rng, n, m),
+            )
+        }
+        Family::Uncontrollable { symmetric } => {
+            let k = n.div_ceil(3).min(n - 1); // uncontrollable states (none when n = 1)
+            let c = n - k;
+            let mut a = gaussian(&mut rng, n, n) * (1.1 / (n as f64).sqrt());
+            let mut a22 = gaussian(&mut rng, k, k);
+            if symmetric {
+                a22 = (&a22 + a22.transpose()) * 0.5;
+            }
+            if k > 0 {
+                let rho = a22.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+                a22 *= 0.8 * rng.gen_range(0.1..1.0) / rho.max(1e-12);
+            }
+            a.view_mut((c, 0), (k, c)).fill(0.0);
+            a.view_mut((c, c), (k, k)).copy_from(&a22);
+            let mut b = gaussian(&mut rng, n, m.min(c));
+            b.view_mut((c, 0), (k, m.min(c))).fill(0.0);
+            let b = if m > c {
+                // More inputs than controllable states: the extra columns reach them too.
+                let mut wide = DMatrix::zeros(n, m);
+                wide.view_mut((0, 0), (n, c)).copy_from(&b);
+                let extra = gaussian(&mut rng, c, m - c);
+                wide.view_mut((0, c), (c, m - c)).copy_from(&extra);
+                wide
+            } else {
+                b
+            };
+            (a, b)
+        }
+        Family::ScaledChain => {
+            let dt: f64 = rng.gen_range(0.01..0.5);
+            let mut a = DMatrix::identity(n, n);
+            for i in 0..n - 1 {
+                a[(i, i + 1)] = dt;
+            }
+            let mut b = gaussian(&mut rng, n, m) * 0.1;
+            b[(n - 1, 0)] = dt; // the chain is driven from its last state
+            let s: Vec<f64> = (0..n).map(|_| 10f64.powf(rng.gen_range(-3.0..3.0))).collect();
+            let a = DMatrix::from_fn(n, n, |i, j| s[i] * a[(i, j)] / s[j]);
+            let b = DMatrix::from_fn(n, m, |i, j| s[i] * b[(i, j)]);
+            (a, b)
+        }
+    };
+    let l = gaussian(&mut rng, n, n);
+    let w = (&l * l.transpose() / n as f64 + DMatrix::identity(n, n) * 1e-3) * 10f64.powf(rng.gen_range(-4.0..1.0));
+    (a, b, w)
+}
+
+fn rows(x: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    x.row_iter().map(|r| r.iter().cloned().collect()).collect()
+}
+
+/// The plant through the same validation as a plant file.
+fn validated(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &DMatrix<f64>) -> Plant {
+    let spec = PlantSpec {
+        name: Some("random".into()),
+        sample_time: Some(0.1),
+        a: Some(rows(a)),
+        b: Some(rows(b)),
+        w: Some(MatrixOrScalar::Matrix(rows(w))),
+        ..Default::default()
+    };
+    ngdctl::plant::validate(spec, "random.toml").unwrap_or_else(|e| panic!("a stabilizable plant was refused: {e}"))
+}
+
+fn family() -> impl Strategy<Value = Family> {
+    prop_oneof![
+        2 => Just(Family::Generic),
+        1 => any::<bool>().prop_map(|symmetric| Family::Uncontrollable { symmetric }),
+        1 => Just(Family::ScaledChain),
+    ]
+}
+
+/// (n, m, family, seed) with n ∈ [1, 16], m ∈ [1, n].
+fn shape() -> impl Strategy<Value = (usize, usize, Family, u64)> {
+    (1usize..=16).prop_flat_map(|n| (Just(n), 1..=n, family(), any::<u64>()))
+}
+
+proptest! {
+    #![proptest_config(test_config(40))]
+
+    #[test]
+    fn every_ngd_design_is_certified_or_a_clean_failure(
+        (n, m, family, seed) in shape(),
+        log_alpha in -3.0f64..0.0,
+        lambda in 0.3f64..0.999,
+    ) {
+        let (a, b, w) = plant(n, m, family, seed);
+        let p = validated(&a, &b, &w);
+        let params = NgdParams::new(10f64.powf(log_alpha), lambda).unwrap();
+        let opts = ngd::DesignOptions { max_threads: 1, ..Default::default() };
+        let t0 = std::time::Instant::now();
+        let result = ngd::design(&p, params, &opts);
+        eprintln!(
+            "n = {n:2}, m = {m:2}, {family:?}, seed {seed}, α = {:.3e}, λ = {lambda:.3}: {} in {:.2} s",
+            params.alpha,
+            match &result {
+                Ok(d) => format!("certified after {} attempts", d.attempts.len()),
+                Err(e) => format!("exit {}: {e}", e.exit_code()),
+            },
+            t0.elapsed().as_secs_f64()
+        );
+        match result {
+            Ok(d) => {
+                prop_assert!(d.certificate.passed, "{:?}", d.certificate);
+                let v = verify::verify_design(&p, &d);
+                prop_assert!(v.is_ok(), "independent check: {:?}", v);
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
+                prop_assert!(matches!(e.exit_code(), 5 | 6), "exit {}: {msg}", e.exit_code());
+                // "Infeasible" only where the theory agrees: a controllable plant is feasible
+                // for every λ (docs/theory.md (d)), so there the answer must be exit 6 (the
+                // solver and the fallback failed), never a false claim of infeasibility.
+                if e.exit_code() == 5 {
+                    prop_assert!(
+                        ngd::feasibility(&p, lambda) != ngd::Feasibility::Feasible,
+                        "{family:?} n = {n}, m = {m}: {msg}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// ‖F(P) − P‖_F / ‖P‖_F with F(P) = Q + AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA, by LU, independently
+/// of the crate's residual.
+fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+    let s = r + b.transpose() * p * b;
+    let x = s.lu().solve(&(b.transpose() * p * a)).expect("R + BᵀPB is invertible");
+    let f = q + a.transpose() * p * a - a.transpose() * p * b * x;
+    (f - p).norm() / p.norm()
+}
+
+proptest! {
+    #![proptest_config(test_config(200))]
+
+    #[test]
+    fn every_lqr_meets_its_residual_bound(
+        (n, m, family, seed) in shape(),
+        rank_q in 1usize..=16,
+        method in prop_oneof![Just(Method::Doubling), Just(Method::Plain)],
+    ) {
+        let (a, b, _) = plant(n, m, family, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+        // Q = CᵀC of rank ≤ n (singular when rank_q < n), R = DᵀD + 0.1·I.
+        let c = gaussian(&mut rng, rank_q.min(n), n);
+        let d = gaussian(&mut rng, m, m);
+        let weights = LqrWeights {
+            q: c.transpose() * &c,
+            r: d.transpose() * &d + DMatrix::identity(m, m) * 0.1,
+        };
+        let opts = DareOptions::default();
+        let sol = riccati::dare(&a, &b, &weights, method, &opts);
+        let sol = match sol {
+            Ok(s) => s,
+            Err(e) => {
+                // The plain iteration may run out of steps on a slow plant; that is reported.
+                prop_assert!(method == Method::Plain && e.exit_code() == 1, "{family:?} n = {n}: {e}");
+                return Ok(());
+            }
+        };
+        let bound = opts.tol.max(riccati::ACCEPT_RESIDUAL);
+        prop_assert!(sol.residual <= bound, "reported residual {:e}", sol.residual);
+        let res = dare_residual(&a, &b, &weights.q, &weights.r, &sol.p);
+        prop_assert!(res <= bound, "{family:?} n = {n}: recomputed residual {res:e}");
+        let rho = (&a + &b * &sol.k).complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        prop_assert!(rho < 1.0, "ρ(A + BK) = {rho}");
+        let asym = (&sol.p - sol.p.transpose()).norm() / sol.p.norm();
+        prop_assert!(asym <= 1e-12, "P asymmetric by {asym:e}");
+    }
+}
