@@ -59,7 +59,12 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
     if !all_finite(m) {
         return Err(Error::Numerical("eigenvalues of a non-finite matrix".into()));
     }
-    let s = nalgebra::Schur::try_new(m.clone(), EPS, MAX_ITER)
+    // Balanced first, as LAPACK's dgeev does: D⁻¹MD with D of powers of two has exactly
+    // the same eigenvalues, and the QR iteration converges on it where it may not on a
+    // matrix whose entries span many orders of magnitude (tests/properties.rs found one).
+    let d = osborne(m, &vec![0.0; m.nrows()]);
+    let balanced = DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / d[i] * d[j]);
+    let s = nalgebra::Schur::try_new(balanced, EPS, MAX_ITER)
         .ok_or_else(|| Error::Numerical("Schur iteration did not converge".into()))?;
     let mut v: Vec<Complex<f64>> = s.complex_eigenvalues().iter().copied().collect();
     v.sort_by(|a, b| {
@@ -69,6 +74,51 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
             .then(b.im.total_cmp(&a.im))
     });
     Ok(v)
+}
+
+/// Osborne's balancing in powers of two (as LAPACK's dgebal): d with D = diag(d) such that
+/// D⁻¹ A D has each state's off-diagonal row and column norms about equal. `row_extra[i]` is
+/// a squared norm added to row i before scaling (it scales as 1/dᵢ², like an input column
+/// entering state i). Exact: forming D⁻¹ A D only changes exponents.
+pub fn osborne(a: &DMatrix<f64>, row_extra: &[f64]) -> Vec<f64> {
+    let n = a.nrows();
+    let mut t = vec![1.0; n];
+    for _sweep in 0..30 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    c += (a[(j, i)] * t[i] / t[j]).powi(2);
+                    r += (a[(i, j)] * t[j] / t[i]).powi(2);
+                }
+            }
+            r += row_extra[i] / (t[i] * t[i]);
+            let (c, r) = (c.sqrt(), r.sqrt());
+            if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            // Scaling t[i] by f multiplies column i by f and row i by 1/f.
+            let f = pow2((r / c).sqrt());
+            if f != 1.0 && (c * f).powi(2) + (r / f).powi(2) < 0.95 * (c * c + r * r) {
+                t[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    t
+}
+
+/// Nearest power of two to x > 0 (1 for anything else).
+pub fn pow2(x: f64) -> f64 {
+    if x.is_finite() && x > 0.0 {
+        2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
+    } else {
+        1.0
+    }
 }
 
 /// ρ(M) = max |λᵢ(M)|.

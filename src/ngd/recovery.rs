@@ -31,6 +31,7 @@
 //! (barring overflow, which the plant's entry limit rules out). The certificate is computed
 //! afterwards on the original A, B, W from the mapped-back point, like for any other attempt.
 
+use crate::linalg::pow2;
 use crate::plant::Plant;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -46,15 +47,6 @@ pub struct Scaling {
     pub noise: f64,
 }
 
-/// Nearest power of two to x > 0 (1 for anything else).
-fn pow2(x: f64) -> f64 {
-    if x.is_finite() && x > 0.0 {
-        2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
-    } else {
-        1.0
-    }
-}
-
 impl Scaling {
     /// Balances the plant: T equilibrates A's off-diagonal row and column norms together with
     /// the noise (Osborne's iteration in powers of two, as LAPACK's dgebal, with the noise
@@ -62,36 +54,9 @@ impl Scaling {
     /// S gives B̂ columns of unit norm, and s gives Ŵ unit largest diagonal entry.
     pub fn balance(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &DMatrix<f64>) -> Scaling {
         let (n, m) = (a.nrows(), b.ncols());
-        let mut t = vec![1.0; n];
         let w_max = (0..n).map(|i| w[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        // Osborne: for each state i, make ‖col i of Â‖ ≈ ‖row i of Â‖ (off-diagonal), where the
-        // noise std √Ŵᵢᵢ joins the row (it enters state i like an input column would).
-        for _sweep in 0..30 {
-            let mut changed = false;
-            for i in 0..n {
-                let (mut c, mut r) = (0.0f64, 0.0f64);
-                for j in 0..n {
-                    if j != i {
-                        c += (a[(j, i)] * t[i] / t[j]).powi(2);
-                        r += (a[(i, j)] * t[j] / t[i]).powi(2);
-                    }
-                }
-                r += (w[(i, i)] / w_max).max(0.0) / (t[i] * t[i]);
-                let (c, r) = (c.sqrt(), r.sqrt());
-                if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
-                    continue;
-                }
-                // Scaling t[i] by f multiplies column i by f and row i by 1/f.
-                let f = pow2((r / c).sqrt());
-                if f != 1.0 && (c * f).powi(2) + (r / f).powi(2) < 0.95 * (c * c + r * r) {
-                    t[i] *= f;
-                    changed = true;
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
+        let noise_rows: Vec<f64> = (0..n).map(|i| (w[(i, i)] / w_max).max(0.0)).collect();
+        let t = crate::linalg::osborne(a, &noise_rows);
         let s_in = (0..m)
             .map(|j| pow2(1.0 / (0..n).map(|i| (b[(i, j)] / t[i]).powi(2)).sum::<f64>().sqrt()))
             .collect();
