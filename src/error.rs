@@ -1,5 +1,7 @@
 //! The library's error type. Every variant maps to one documented exit code
-//! (see `Error::exit_code` and the README's table), and every message is one line.
+//! (see `Error::exit_code` and the README's table), and every message is one printable
+//! line: user text inside it (a file name, a TOML key, an option value) is shown with its
+//! control characters escaped ([`printable`]).
 
 use std::path::PathBuf;
 
@@ -10,11 +12,11 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Bad command-line values: α ≤ 0, λ outside (0, 1), malformed specs.
-    #[error("{0}")]
+    #[error("{}", printable(.0))]
     Usage(String),
 
     /// The plant file cannot be read, parsed or accepted.
-    #[error("{file}: {field}: {problem}")]
+    #[error("{}: {}: {}", printable(file), printable(field), printable(problem))]
     Plant {
         file: String,
         field: String,
@@ -22,35 +24,35 @@ pub enum Error {
     },
 
     /// (A, B) has an uncontrollable mode on or outside the unit circle.
-    #[error("{file}: A, B: not stabilizable: {problem}")]
+    #[error("{}: A, B: not stabilizable: {}", printable(file), printable(problem))]
     NotStabilizable { file: String, problem: String },
 
     /// The solver proved the problem infeasible.
-    #[error("infeasible: {0}")]
+    #[error("infeasible: {}", printable(.0))]
     Infeasible(String),
 
     /// The solver stopped without a usable point after every retry.
-    #[error("solver failed: {0}")]
+    #[error("solver failed: {}", printable(.0))]
     SolverFailed(String),
 
     /// A point was returned but our own certificate rejects it.
-    #[error("certificate failed: {0}")]
+    #[error("certificate failed: {}", printable(.0))]
     CertificateFailed(String),
 
     /// A given gain does not admit the NGD form of Theorem 1 (`ngdctl certify`).
-    #[error("not NGD-representable: {0}")]
+    #[error("not NGD-representable: {}", printable(.0))]
     NotRepresentable(String),
 
     /// Results could not be written.
-    #[error("{}: {problem}", path.display())]
+    #[error("{}: {}", printable(&path.display().to_string()), printable(problem))]
     Output { path: PathBuf, problem: String },
 
     /// Some, but not all, points of a sweep failed (results were still written).
-    #[error("{0}")]
+    #[error("{}", printable(.0))]
     PartialFailure(String),
 
     /// A numerical routine failed on data that passed validation.
-    #[error("numerical failure: {0}")]
+    #[error("numerical failure: {}", printable(.0))]
     Numerical(String),
 }
 
@@ -71,20 +73,13 @@ impl Error {
         }
     }
 
-    /// Shorthand for a plant-file error. Control characters in the parts (a quoted TOML
-    /// key or a file name may hold a newline or a terminal escape) are shown escaped, so
-    /// the message stays one printable line.
+    /// Shorthand for a plant-file error.
     pub fn plant(file: &str, field: impl Into<String>, problem: impl Into<String>) -> Self {
         Error::Plant {
-            file: printable(file),
-            field: printable(&field.into()),
-            problem: printable(&problem.into()),
+            file: file.to_string(),
+            field: field.into(),
+            problem: problem.into(),
         }
-    }
-
-    /// The message as printed: [`printable`] (one line whatever the input put in it).
-    pub fn message(&self) -> String {
-        printable(&self.to_string())
     }
 
     /// Shorthand for an output error.
@@ -123,8 +118,12 @@ mod tests {
         let e = Error::plant("a\nb.toml", "V\u{1b}[2J\nx", "unknown field");
         assert_eq!(e.to_string(), r"a\nb.toml: V\u{1b}[2J\nx: unknown field");
         assert_eq!(
-            Error::Usage("--lqr: bad token \"Q=\r\"".into()).message(),
+            Error::Usage("--lqr: bad token \"Q=\r\"".into()).to_string(),
             r#"--lqr: bad token "Q=\r""#
+        );
+        assert_eq!(
+            Error::output("a\u{7}b", "cannot write").to_string(),
+            r"a\u{7}b: cannot write"
         );
         assert_eq!(printable("θ ≤ 0.5 · δ"), "θ ≤ 0.5 · δ");
     }

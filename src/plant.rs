@@ -600,7 +600,7 @@ pub fn require_unstable_modes_controllable(
 fn not_stabilizable(mode: &linalg::PbhMode, origin: &str) -> Error {
     let z = mode.eigenvalue;
     Error::NotStabilizable {
-        file: crate::error::printable(origin),
+        file: origin.to_string(),
         problem: format!(
             "the mode at {} (|λ| = {:.6}) is uncontrollable (PBH: relative σ_min = {:.1e} ≤ {:.0e})",
             format_complex(z),

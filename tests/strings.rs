@@ -60,7 +60,7 @@ fn mutated_plant() -> impl Strategy<Value = String> {
         "states = [\"a\", \"a\"]",
     ])
     .prop_map(String::from);
-    let fragments = prop_oneof![4 => common, 1 => "[0-9.eE+-]{1,12}", 1 => "\\PC{1,8}"];
+    let fragments = prop_oneof![4 => common, 1 => "[0-9.eE+-]{1,12}", 1 => "(?s:.){1,8}"];
     let text = plant::BUNDLED_QUBE_SERVO2;
     prop::collection::vec((0..text.len(), 0usize..40, fragments), 1..6).prop_map(move |edits| {
         let mut s = text.as_bytes().to_vec();
@@ -98,7 +98,7 @@ proptest! {
     #![proptest_config(config(256))]
 
     #[test]
-    fn arbitrary_text_as_a_plant_file_is_a_plant_or_a_one_line_error(text in "\\PC{0,300}") {
+    fn arbitrary_text_as_a_plant_file_is_a_plant_or_a_one_line_error(text in "(?s:.){0,300}") {
         check_plant_text(&text)?;
     }
 
@@ -109,7 +109,7 @@ proptest! {
 
     #[test]
     fn weight_specs_parse_back_or_fail_in_one_line(
-        spec in prop_oneof!["\\PC{0,40}", "(Q|R|q|r|=|,|I|i|diag|\\(|\\)|[0-9.eE+-]{1,6}| ){0,14}"]
+        spec in prop_oneof!["(?s:.){0,40}", "(Q|R|q|r|=|,|I|i|diag|\\(|\\)|[0-9.eE+-]{1,6}| ){0,14}"]
     ) {
         match ngdctl::weights::parse_weight_spec(&spec) {
             Ok(w) => {
@@ -127,7 +127,7 @@ proptest! {
 
     #[test]
     fn alpha_grids_are_positive_and_bounded_or_fail_in_one_line(
-        spec in prop_oneof!["\\PC{0,30}", "([0-9.eE+-]{1,8}(:|,)){0,3}[0-9.eE+-]{0,8}"],
+        spec in prop_oneof!["(?s:.){0,30}", "([0-9.eE+-]{1,8}(:|,)){0,3}[0-9.eE+-]{0,8}"],
         log in any::<bool>(),
     ) {
         let spacing = if log { Spacing::Log } else { Spacing::Linear };

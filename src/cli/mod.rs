@@ -142,7 +142,7 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("ngdctl: error: {}", e.message());
+            eprintln!("ngdctl: error: {e}");
             e.exit_code()
         }
     }
