@@ -59,14 +59,21 @@ pub fn parse(option: &str, spec: &str, spacing: Spacing) -> Result<Vec<f64>> {
                 return Ok(vec![a]);
             }
             let last = (count - 1) as f64;
+            let (lo, hi) = (a.min(b), a.max(b));
             Ok((0..count)
                 .map(|i| {
                     let s = i as f64 / last;
-                    match spacing {
-                        Spacing::Linear => a + (b - a) * s,
+                    // Convex combinations, ends exact: `a + (b − a)·s` rounds to 0 at s = 1
+                    // for 3.3e23:1e-300 (found by the fuzzer); clamped so that rounding
+                    // never leaves [lo, hi] (every value stays finite and > 0).
+                    let x = match (i, spacing) {
+                        (0, _) => a,
+                        (i, _) if i == count - 1 => b,
+                        (_, Spacing::Linear) => (1.0 - s) * a + s * b,
                         // In logarithms, so that e.g. 1e-300:1e300 does not overflow.
-                        Spacing::Log => (a.ln() + s * (b.ln() - a.ln())).exp(),
-                    }
+                        (_, Spacing::Log) => ((1.0 - s) * a.ln() + s * b.ln()).exp(),
+                    };
+                    x.clamp(lo, hi)
                 })
                 .collect())
         }
@@ -84,6 +91,17 @@ pub fn parse(option: &str, spec: &str, spacing: Spacing) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grids_end_exactly_at_their_ends_and_stay_positive() {
+        // The fuzzer's case: a + (b − a)·1 rounded to 0.
+        let v = parse("--alpha", "3.333333333333333e23:1e-300:6", Spacing::Linear).unwrap();
+        assert_eq!((v[0], v[5]), (3.333333333333333e23, 1e-300));
+        assert!(v.iter().all(|x| *x > 0.0), "{v:?}");
+        let v = parse("--alpha-log", "5e-324:1e308:7", Spacing::Log).unwrap();
+        assert_eq!((v[0], v[6]), (5e-324, 1e308));
+        assert!(v.iter().all(|x| *x > 0.0 && x.is_finite()), "{v:?}");
+    }
 
     #[test]
     fn linear_log_and_list() {

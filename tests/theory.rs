@@ -214,3 +214,45 @@ fn d_pole_placement_gains_certify_at_small_lambda() {
         assert!(d.certificate.spectral_radius <= lambda.sqrt());
     }
 }
+
+/// A plant with a controllable 2-state part and an uncontrollable block `a22` (2×2).
+fn with_uncontrollable_block(a22: [f64; 4]) -> plant::Plant {
+    let text = format!(
+        "name = \"u\"\nsample_time = 0.01\nA = [[1.1, 0.3, 0.2, 0.1], [0.0, 0.9, 0.1, 0.2], [0.0, 0.0, {}, {}], [0.0, 0.0, {}, {}]]\nB = [[0.0], [1.0], [0.0], [0.0]]\nW = 0.01\n",
+        a22[0], a22[1], a22[2], a22[3]
+    );
+    plant::validate(plant::parse(&text, "u.toml").unwrap(), "u.toml").unwrap()
+}
+
+/// (d) with uncontrollable modes: feasible exactly for real modes inside √λ. The verdict
+/// comes before any solve, and a design agrees with it.
+#[test]
+fn d_uncontrollable_modes_decide_feasibility_before_the_solver() {
+    use ngd::Feasibility;
+    // Complex pair 0.5 ± 0.2i: infeasible at every λ, reported without a solve.
+    let complex = with_uncontrollable_block([0.5, 0.2, -0.2, 0.5]);
+    assert_eq!(complex.uncontrollable.len(), 2);
+    for lambda in [0.3, 0.99] {
+        assert!(matches!(ngd::feasibility(&complex, lambda), Feasibility::Infeasible(r) if r.contains("complex")));
+        let t0 = std::time::Instant::now();
+        let e = ngd::design(&complex, NgdParams::new(0.018, lambda).unwrap(), &Default::default()).unwrap_err();
+        assert_eq!(e.exit_code(), 5, "{e}");
+        assert!(e.to_string().contains("0.500000+0.200000i is complex"), "{e}");
+        assert!(t0.elapsed().as_secs_f64() < 1.0, "no solver should run");
+    }
+    // Real modes 0.6 and 0.3: infeasible for λ < 0.36, feasible above, undecided at 0.36.
+    let real = with_uncontrollable_block([0.6, 0.0, 0.0, 0.3]);
+    assert!(matches!(ngd::feasibility(&real, 0.3), Feasibility::Infeasible(r) if r.contains("0.600000")));
+    assert_eq!(ngd::feasibility(&real, 0.36), Feasibility::Undecided);
+    assert_eq!(ngd::feasibility(&real, 0.5), Feasibility::Feasible);
+    let d = ngd::design(&real, NgdParams::new(0.018, 0.5).unwrap(), &Default::default()).unwrap();
+    assert!(d.certificate.passed && d.certificate.spectral_radius <= 0.5f64.sqrt() + 1e-9);
+    assert_eq!(
+        ngd::design(&real, NgdParams::new(0.018, 0.3).unwrap(), &Default::default())
+            .unwrap_err()
+            .exit_code(),
+        5
+    );
+    // A controllable plant: feasible at every λ.
+    assert_eq!(ngd::feasibility(&qube(), 1e-6), Feasibility::Feasible);
+}
