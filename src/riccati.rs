@@ -164,11 +164,37 @@ pub fn dare(
 ) -> Result<DareSolution> {
     validate(a, b, weights)?;
     let (q, r) = (&weights.q, &weights.r);
-    let (p, passes, before) = match method {
-        Method::Doubling => doubling(a, b, q, r, opts)?,
-        Method::Plain => plain(a, b, q, r, opts)?,
+    // Solved in balanced state units (x = T x̂, T diagonal of powers of two from Osborne's
+    // balancing of A): Â = T⁻¹AT, B̂ = T⁻¹B, Q̂ = TQT and P = T⁻¹P̂T⁻¹ exactly, and every
+    // floating-point product scales exactly too, but the iterations' stopping tests and
+    // pivoting no longer see entries 10¹² apart (tests/properties.rs found integrator chains
+    // in units 10^±3 apart on which the doubling stalled at a residual of 1e-4).
+    let t = linalg::osborne(a, &vec![0.0; a.nrows()]);
+    let scaled = |x: &DMatrix<f64>, f: &dyn Fn(usize, usize) -> f64| {
+        DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * f(i, j))
     };
-    let (p, newton_steps, residual) = newton(a, b, q, r, p, before, opts)?;
+    let ah = scaled(a, &|i, j| t[j] / t[i]);
+    let bh = scaled(b, &|i, _| 1.0 / t[i]);
+    let qh = scaled(q, &|i, j| t[i] * t[j]);
+    let balanced = t.iter().any(|&x| x != 1.0);
+    let unscale = |ph: &DMatrix<f64>| scaled(ph, &|i, j| 1.0 / (t[i] * t[j]));
+    let (ph, passes, before_h) = match method {
+        Method::Doubling => doubling(&ah, &bh, &qh, r, opts)?,
+        Method::Plain => plain(&ah, &bh, &qh, r, opts)?,
+    };
+    // Residuals are reported in the original units.
+    let before = match balanced {
+        true => dare_residual(a, b, q, r, &unscale(&ph))?,
+        false => before_h,
+    };
+    let (ph, steps_h, res_h) = newton(&ah, &bh, &qh, r, ph, before_h, opts)?;
+    let p = unscale(&ph);
+    let res = match balanced {
+        true => dare_residual(a, b, q, r, &p)?,
+        false => res_h,
+    };
+    let (p, steps, residual) = newton(a, b, q, r, p, res, opts)?;
+    let newton_steps = steps_h + steps;
     let unit = match method {
         Method::Doubling => "doubling passes",
         Method::Plain => "plain steps",

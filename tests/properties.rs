@@ -6,7 +6,7 @@
 //! (`ngd::feasibility`). Every LQR solve must meet the documented residual bound,
 //! recomputed here from P.
 //!
-//! Cases: see [`test_config`] (fixed seed; 40 designs, 200 LQR solves). A failing case prints
+//! Cases: see `common::proptest_config` (fixed seed; 40 designs, 200 LQR solves). A failing case prints
 //! its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
 
 mod common;
@@ -21,27 +21,6 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-
-/// `cases` cases from a fixed seed, so CI runs the same plants every time;
-/// `NGDCTL_PROPTEST_CASES=N` changes the count and `NGDCTL_PROPTEST_SEED=S` the seed
-/// (`random`: a new one each run, printed by proptest on failure).
-fn test_config(cases: u32) -> ProptestConfig {
-    use proptest::test_runner::RngSeed;
-    let cases = std::env::var("NGDCTL_PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
-    let rng_seed = match std::env::var("NGDCTL_PROPTEST_SEED").as_deref() {
-        Ok("random") => RngSeed::Random,
-        Ok(s) => RngSeed::Fixed(s.parse().expect("NGDCTL_PROPTEST_SEED: a u64 or random")),
-        Err(_) => RngSeed::Fixed(20261213),
-    };
-    ProptestConfig {
-        cases,
-        rng_seed,
-        ..ProptestConfig::default()
-    }
-}
 
 /// How a random plant is built.
 #[derive(Debug, Clone, Copy)]
@@ -150,7 +129,7 @@ fn shape() -> impl Strategy<Value = (usize, usize, Family, u64)> {
 }
 
 proptest! {
-    #![proptest_config(test_config(40))]
+    #![proptest_config(common::proptest_config(40, 20261213))]
 
     #[test]
     fn every_ngd_design_is_certified_or_a_clean_failure(
@@ -207,7 +186,7 @@ fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatr
 }
 
 proptest! {
-    #![proptest_config(test_config(200))]
+    #![proptest_config(common::proptest_config(200, 20261213))]
 
     #[test]
     fn every_lqr_meets_its_residual_bound(
@@ -229,8 +208,17 @@ proptest! {
         let sol = match sol {
             Ok(s) => s,
             Err(e) => {
-                // The plain iteration may run out of steps on a slow plant; that is reported.
-                prop_assert!(method == Method::Plain && e.exit_code() == 1, "{family:?} n = {n}: {e}");
+                // A reported failure (exit 1, one line) instead of a result above the bound:
+                // the plain iteration may run out of steps on a slow plant, and the scaled
+                // integrator chains include DAREs beyond double precision (n = 13, m = 1:
+                // cond(P) ≈ 9e14, where SciPy's solve_discrete_are returns a residual of
+                // 3.9e-8 without a word). The well-conditioned families must solve.
+                let msg = e.to_string();
+                prop_assert!(e.exit_code() == 1 && !msg.contains('\n'), "{msg}");
+                prop_assert!(
+                    method == Method::Plain || matches!(family, Family::ScaledChain),
+                    "{family:?} n = {n}, m = {m}: {msg}"
+                );
                 return Ok(());
             }
         };

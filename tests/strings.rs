@@ -12,20 +12,6 @@ use common::*;
 use ngdctl::grid::{self, Spacing};
 use ngdctl::plant;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
-
-fn config(cases: u32) -> ProptestConfig {
-    let rng_seed = match std::env::var("NGDCTL_PROPTEST_SEED").as_deref() {
-        Ok("random") => RngSeed::Random,
-        Ok(s) => RngSeed::Fixed(s.parse().expect("NGDCTL_PROPTEST_SEED: a u64 or random")),
-        Err(_) => RngSeed::Fixed(1213),
-    };
-    ProptestConfig {
-        cases,
-        rng_seed,
-        ..ProptestConfig::default()
-    }
-}
 
 /// One printable line.
 fn one_line(e: &ngdctl::Error) -> std::result::Result<(), TestCaseError> {
@@ -95,7 +81,7 @@ fn check_plant_text(text: &str) -> std::result::Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(config(256))]
+    #![proptest_config(common::proptest_config(256, 1213))]
 
     #[test]
     fn arbitrary_text_as_a_plant_file_is_a_plant_or_a_one_line_error(text in "(?s:.){0,300}") {
@@ -142,7 +128,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(48))]
+    #![proptest_config(common::proptest_config(48, 1213))]
 
     /// Option values through the real command line: the exit code is a documented one and
     /// stderr is one printable line.

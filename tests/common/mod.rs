@@ -122,3 +122,25 @@ pub const NGD_FILES: [&str; 10] = [
     "trajectory.csv",
     "y.csv",
 ];
+
+/// Proptest settings shared by the property tests: `cases` cases (`NGDCTL_PROPTEST_CASES`
+/// overrides) from the fixed seed `seed`, so CI runs the same inputs every time;
+/// `NGDCTL_PROPTEST_SEED=S` picks another seed and `random` a new one each run (proptest
+/// prints a failing input and keeps it in the test's `.proptest-regressions` file).
+pub fn proptest_config(cases: u32, seed: u64) -> proptest::test_runner::Config {
+    use proptest::test_runner::RngSeed;
+    let cases = std::env::var("NGDCTL_PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(cases);
+    let rng_seed = match std::env::var("NGDCTL_PROPTEST_SEED").as_deref() {
+        Ok("random") => RngSeed::Random,
+        Ok(s) => RngSeed::Fixed(s.parse().expect("NGDCTL_PROPTEST_SEED: a u64 or random")),
+        Err(_) => RngSeed::Fixed(seed),
+    };
+    proptest::test_runner::Config {
+        cases,
+        rng_seed,
+        ..Default::default()
+    }
+}
