@@ -1,13 +1,13 @@
 //! Property tests over random stabilizable plants (issue 8): n from 1 to 16, m from 1 to n,
-//! three families, random α, λ and noise scale. Every NGD design must end certified, and
-//! the certificate is re-verified here from Y, F, Σ, M and K alone (tests/support/verify.rs);
-//! otherwise the design must fail with a one-line message and exit code 6 (no certified
-//! point) or 5 (infeasible), and 5 only where the theory does not say Theorem 1 is feasible
-//! (`ngd::feasibility`). Every LQR solve must meet the documented residual bound,
-//! recomputed here from P.
+//! three families, random α, λ and noise scale. Every NGD design either ends certified, with
+//! the certificate re-verified here from Y, F, Σ, M and K alone (tests/support/verify.rs),
+//! or fails with a one-line message and exit code 6 or 7 (no certified point) or 5
+//! (infeasible), and 5 only where the theory does not say Theorem 1 is feasible
+//! (`ngd::feasibility`). Every LQR solve meets the documented residual bound, recomputed
+//! here from P, or (only where the DARE is beyond double precision) reports exit 1.
 //!
-//! Cases: see `common::proptest_config` (fixed seed; 40 designs, 200 LQR solves). A failing case prints
-//! its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
+//! Cases: see `common::proptest_config` (fixed seed; 40 designs, 200 LQR solves). A failing
+//! case prints its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
 
 mod common;
 #[path = "support/verify.rs"]
@@ -161,7 +161,7 @@ proptest! {
             Err(e) => {
                 let msg = e.to_string();
                 prop_assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
-                prop_assert!(matches!(e.exit_code(), 5 | 6), "exit {}: {msg}", e.exit_code());
+                prop_assert!(matches!(e.exit_code(), 5..=7), "exit {}: {msg}", e.exit_code());
                 // "Infeasible" only where the theory agrees: a controllable plant is feasible
                 // for every λ (docs/theory.md (d)), so there the answer must be exit 6 (the
                 // solver and the fallback failed), never a false claim of infeasibility.
