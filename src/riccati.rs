@@ -117,7 +117,8 @@ pub struct DareSolution {
     pub newton_steps: usize,
     /// Final relative residual, see [`dare_residual`].
     pub residual: f64,
-    /// Relative residual after doubling/plain, before the Newton polish.
+    /// Relative residual after doubling/plain, before the Newton polish (in the balanced
+    /// units the iteration ran in; `residual` is in the original units).
     pub residual_before_newton: f64,
     /// ρ(A + BK) < 1.
     pub closed_loop_radius: f64,
@@ -182,11 +183,6 @@ pub fn dare(
         Method::Doubling => doubling(&ah, &bh, &qh, r, opts)?,
         Method::Plain => plain(&ah, &bh, &qh, r, opts)?,
     };
-    // Residuals are reported in the original units.
-    let before = match balanced {
-        true => dare_residual(a, b, q, r, &unscale(&ph))?,
-        false => before_h,
-    };
     let (ph, steps_h, res_h) = newton(&ah, &bh, &qh, r, ph, before_h, opts)?;
     let p = unscale(&ph);
     let res = match balanced {
@@ -219,7 +215,7 @@ pub fn dare(
         passes,
         newton_steps,
         residual,
-        residual_before_newton: before,
+        residual_before_newton: before_h,
         closed_loop_radius,
     })
 }
@@ -376,9 +372,22 @@ fn doubling(
     let mut h = q.clone();
     let mut ak = a.clone();
     let mut best = (h.clone(), dare_residual(a, b, q, r, &h)?);
-    let mut best_stabilizes = stabilizes(a, b, r, &h);
     let (mut passes, mut stall) = (0, 0);
-    while (best.1 > opts.tol || !best_stabilizes) && passes < opts.max_passes && stall < STALL_PASSES {
+    loop {
+        if best.1 <= opts.tol || stall >= STALL_PASSES {
+            // A small residual is not enough: while a slow closed-loop mode has not
+            // converged, H can sit for many passes near a non-stabilizing solution of the
+            // DARE (found by tests/properties.rs: a weakly controllable integrator). Such
+            // an iterate is not a result: it is dropped and the doubling goes on.
+            if stabilizes(a, b, r, &best.0) {
+                break;
+            }
+            best.1 = f64::INFINITY;
+            stall = 0;
+        }
+        if passes >= opts.max_passes {
+            break;
+        }
         let lu = (DMatrix::identity(n, n) + &g * &h).lu();
         let singular = || Error::Numerical(format!("doubling pass {}: I + GH is singular", passes + 1));
         let w_a = lu.solve(&ak).ok_or_else(singular)?;
@@ -401,16 +410,9 @@ fn doubling(
         h = h_next;
         if change <= SETTLED || passes % 8 == 0 {
             let res = dare_residual(a, b, q, r, &h)?;
-            if res < best.1 || !best_stabilizes {
-                // A small residual is not enough: while a slow closed-loop mode has not
-                // converged, H can sit for many passes near a non-stabilizing solution of
-                // the DARE (found by tests/properties.rs: a weakly controllable integrator).
-                // Such an iterate is not a result, and waiting for it is not a stall.
-                if stabilizes(a, b, r, &h) {
-                    best = (h.clone(), res);
-                    best_stabilizes = true;
-                    stall = 0;
-                }
+            if res < best.1 {
+                best = (h.clone(), res);
+                stall = 0;
             } else {
                 stall += 1;
             }
@@ -685,7 +687,8 @@ mod tests {
         };
         let sol = dare(&a, &b, &w, Method::Plain, &opts).unwrap();
         assert_eq!(sol.newton_steps, 0);
-        assert_eq!(sol.residual, sol.residual_before_newton);
+        // (before_newton is in the balanced units the iteration ran in, residual in the original.)
+        assert!(sol.residual_before_newton <= 1e-12 && sol.residual <= 1e-12, "{sol:?}");
         assert!(residual_explicit(&a, &b, &w, &sol.p) <= 1e-12);
     }
 
