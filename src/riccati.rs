@@ -117,8 +117,7 @@ pub struct DareSolution {
     pub newton_steps: usize,
     /// Final relative residual, see [`dare_residual`].
     pub residual: f64,
-    /// Relative residual after doubling/plain, before the Newton polish (in the balanced
-    /// units the iteration ran in; `residual` is in the original units).
+    /// Relative residual after doubling/plain, before the Newton polish.
     pub residual_before_newton: f64,
     /// ρ(A + BK) < 1.
     pub closed_loop_radius: f64,
@@ -183,6 +182,8 @@ pub fn dare(
         Method::Doubling => doubling(&ah, &bh, &qh, r, opts)?,
         Method::Plain => plain(&ah, &bh, &qh, r, opts)?,
     };
+    // The iterate before Newton, kept only when Newton will run (for its residual below).
+    let pre_newton = (balanced && before_h > opts.tol).then(|| unscale(&ph));
     let (ph, steps_h, res_h) = newton(&ah, &bh, &qh, r, ph, before_h, opts)?;
     let p = unscale(&ph);
     let res = match balanced {
@@ -191,6 +192,12 @@ pub fn dare(
     };
     let (p, steps, residual) = newton(a, b, q, r, p, res, opts)?;
     let newton_steps = steps_h + steps;
+    // Both residuals in the original units: without a Newton step they are the same.
+    let before = match (&pre_newton, newton_steps) {
+        (_, 0) => residual,
+        (Some(p0), _) => dare_residual(a, b, q, r, p0)?,
+        (None, _) => before_h,
+    };
     let unit = match method {
         Method::Doubling => "doubling passes",
         Method::Plain => "plain steps",
@@ -215,7 +222,7 @@ pub fn dare(
         passes,
         newton_steps,
         residual,
-        residual_before_newton: before_h,
+        residual_before_newton: before,
         closed_loop_radius,
     })
 }
@@ -687,8 +694,8 @@ mod tests {
         };
         let sol = dare(&a, &b, &w, Method::Plain, &opts).unwrap();
         assert_eq!(sol.newton_steps, 0);
-        // (before_newton is in the balanced units the iteration ran in, residual in the original.)
-        assert!(sol.residual_before_newton <= 1e-12 && sol.residual <= 1e-12, "{sol:?}");
+        assert_eq!(sol.residual, sol.residual_before_newton);
+        assert!(sol.residual <= 1e-12, "{sol:?}");
         assert!(residual_explicit(&a, &b, &w, &sol.p) <= 1e-12);
     }
 
