@@ -425,7 +425,12 @@ fn doubling(
             }
         }
     }
-    Ok((best.0, passes, best.1))
+    // A dropped (non-stabilizing) best still reports its real residual.
+    let res = match best.1.is_finite() {
+        true => best.1,
+        false => dare_residual(a, b, q, r, &best.0)?,
+    };
+    Ok((best.0, passes, res))
 }
 
 /// Whether the gain of P stabilizes: ρ(A + B K(P)) < 1.
