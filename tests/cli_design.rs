@@ -180,3 +180,35 @@ fn bad_inputs_fail_cleanly_without_output() {
         assert!(!d.join("out").exists(), "{args:?} wrote output");
     }
 }
+
+/// From n = 16 on, the text report of a full-formulation design suggests the reduced one
+/// (docs/benchmarks.md: 4–5× faster there); never for small plants or when already reduced.
+#[test]
+fn large_full_designs_suggest_the_reduced_formulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let n16 = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/problems/ngd_random_n16.toml");
+    let n16 = n16.to_str().unwrap();
+    let hint = "hint: --formulation reduced";
+    for (args, want) in [
+        (vec!["design", n16, "--alpha", "0.01", "--out", "a"], true),
+        (
+            vec![
+                "design",
+                n16,
+                "--alpha",
+                "0.01",
+                "--out",
+                "b",
+                "--formulation",
+                "reduced",
+            ],
+            false,
+        ),
+        (vec!["design", "--alpha", "0.018", "--out", "c"], false),
+    ] {
+        let o = run_in(dir.path(), &args);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{args:?}: {err}");
+        assert_eq!(out.contains(hint), want, "{args:?}: {out}");
+    }
+}

@@ -80,6 +80,10 @@ pub fn run(args: DesignArgs) -> Result<()> {
                 params.lambda, b["lower"], b["upper"], b["solves"]
             );
         }
+        if args.formulation == ngd::Formulation::Full && plant.n() >= REDUCED_HINT_N {
+            // Measured in docs/benchmarks.md: 4–5× at n = 16–32, the same admissible gains.
+            s += "hint: --formulation reduced solves the same Theorem 1 feasible set about 4x faster at this size (it returns a different point of it; docs/solver.md)\n";
+        }
         s
     })?;
     Ok(())
@@ -177,3 +181,6 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     s += &format!("wrote {}\n", dir.display());
     s
 }
+
+/// From this n on, the text report of a full-formulation design suggests the reduced one.
+const REDUCED_HINT_N: usize = 16;
