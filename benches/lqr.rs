@@ -7,6 +7,9 @@
 //!     cargo bench --bench lqr
 
 mod common;
+// The JSON-rows-to-matrix reader of the integration tests (tests/common), not a copy.
+#[path = "../tests/common/mod.rs"]
+mod test_common;
 
 use common::{root, write_accuracy};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -15,16 +18,7 @@ use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::time::Duration;
-
-fn mat(v: &Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> = v
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
-        .collect();
-    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
-}
+use test_common::mat;
 
 fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
     let qube = ngdctl::plant::load(None).unwrap();
