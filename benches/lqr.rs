@@ -7,9 +7,6 @@
 //!     cargo bench --bench lqr
 
 mod common;
-// The JSON-rows-to-matrix reader of the integration tests (tests/common), not a copy.
-#[path = "../tests/common/mod.rs"]
-mod test_common;
 
 use common::{root, write_accuracy};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -18,7 +15,7 @@ use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::time::Duration;
-use test_common::mat;
+use common::mat;
 
 fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
     let qube = ngdctl::plant::load(None).unwrap();

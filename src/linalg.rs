@@ -11,6 +11,14 @@ pub const EPS: f64 = f64::EPSILON;
 /// Iteration cap for the QR-type eigenvalue and SVD loops.
 const MAX_ITER: usize = 10_000;
 
+/// The matrix with the given rows; None when the rows are ragged or there are none.
+pub fn from_rows(rows: &[Vec<f64>]) -> Option<DMatrix<f64>> {
+    let ncols = rows.first()?.len();
+    rows.iter()
+        .all(|r| r.len() == ncols)
+        .then(|| DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
+}
+
 /// Whether every entry of `m` is finite.
 pub fn all_finite(m: &DMatrix<f64>) -> bool {
     m.iter().all(|x| x.is_finite())

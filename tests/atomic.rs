@@ -6,9 +6,8 @@
 //! a commit, two folders) is `export::tests` in the library.
 #![cfg(unix)]
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};

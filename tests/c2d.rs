@@ -5,9 +5,8 @@
 //!
 //! Error measure throughout: relative max-norm error max|X − X_ref| / max|X_ref|.
 
-mod common;
 
-use common::{fixture, mat};
+use crate::common::{fixture, mat};
 use nalgebra::DMatrix;
 use ngdctl::c2d;
 use std::path::Path;

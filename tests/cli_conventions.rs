@@ -2,10 +2,9 @@
 //! completions, the man page, colour only when allowed, --format json printing exactly one
 //! JSON document on stdout for every command, and docs/cli.md naming every option.
 
-mod common;
 
 use clap::CommandFactory;
-use common::{assert_clean_failure, bin, run_in, text};
+use crate::common::{assert_clean_failure, bin, run_in, text};
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -170,7 +169,7 @@ fn man_page_has_a_title_and_every_subcommand() {
     let o = run_in(dir.path(), &["man", "--dir", "man1"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o).1);
     assert!(o.stdout.is_empty());
-    let mut pages = common::tree(&dir.path().join("man1"));
+    let mut pages = crate::common::tree(&dir.path().join("man1"));
     pages.sort();
     let mut want: Vec<String> = subcommands()
         .iter()

@@ -1,7 +1,6 @@
 //! `ngdctl design` end to end: files, formats, exit codes, no partial output.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn design_on_the_bundled_plant_writes_every_file() {

@@ -1,8 +1,7 @@
 //! `ngdctl lqr` and `ngdctl compare` end to end: files, formats, numbers checked against
 //! the fixtures or recomputed here from the written files, exit codes, no partial output.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 use std::path::Path;

@@ -2,9 +2,8 @@
 //! designed end to end. References: numpy's PBH margin, controllability rank and open-loop
 //! spectral radius in tests/fixtures/dare.json, and closed forms.
 
-mod common;
 
-use common::{assert_clean_failure, fixture, mat, run_in, text, tree};
+use crate::common::{assert_clean_failure, fixture, mat, run_in, text, tree};
 use nalgebra::DMatrix;
 use serde_json::Value;
 use std::path::Path;

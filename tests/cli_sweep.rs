@@ -1,7 +1,6 @@
 //! `ngdctl sweep`, `ngdctl certify` and `design --lambda min` end to end.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn sweep_of_fifty_alphas_is_certified_in_order_with_both_sensitivities() {

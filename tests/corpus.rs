@@ -4,8 +4,7 @@
 //! one stderr line starting "ngdctl: error: ", no "panicked" with RUST_BACKTRACE=1, nothing
 //! on stdout and no file created in the working folder.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::{Path, PathBuf};
 
 fn corpus_dir() -> PathBuf {

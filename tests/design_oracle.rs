@@ -1,8 +1,7 @@
 //! NGD designs on the paper's plant against CVXPY + Clarabel (tests/fixtures/ngd_qube.json,
 //! made by tools/make_fixtures.py).
 
-mod common;
-use common::*;
+use crate::common::*;
 use ngdctl::ngd::{self, NgdParams};
 
 /// The three paper α values: our certified design against CVXPY's.

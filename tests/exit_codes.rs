@@ -1,8 +1,7 @@
 //! Every exit code of the README's table, triggered one by one, and the table itself
 //! checked to list exactly the codes of `Error::exit_code` (0–10).
 
-mod common;
-use common::*;
+use crate::common::*;
 use ngdctl::Error;
 
 /// The README's exit-code table: (code, meaning) rows between "## Exit codes" and the next heading.

@@ -3,8 +3,7 @@
 //! dlqr (K_python, for u = −K x). Each case stores A, B, Q, R, P, K (ngdctl's sign,
 //! u = K x, K = −(R + BᵀPB)⁻¹BᵀPA) and K_python = −K.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use ngdctl::riccati::{dare, dare_residual, DareOptions, LqrWeights, Method};
 

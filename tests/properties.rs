@@ -6,12 +6,11 @@
 //! (`ngd::feasibility`). Every LQR solve meets the documented residual bound, recomputed
 //! here from P, or (only where the DARE is beyond double precision) reports exit 1.
 //!
-//! Cases: see `common::proptest_config` (fixed seed; 40 designs, 200 LQR solves). A failing
+//! Cases: see `crate::common::proptest_config` (fixed seed; 40 designs with
+//! `NGDCTL_FULL_TESTS=1`, else 10; 200 LQR solves). A failing
 //! case prints its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
 
-mod common;
-#[path = "support/verify.rs"]
-mod verify;
+use crate::support::verify;
 
 use nalgebra::DMatrix;
 use ngdctl::ngd::{self, NgdParams};
@@ -129,7 +128,7 @@ fn shape() -> impl Strategy<Value = (usize, usize, Family, u64)> {
 }
 
 proptest! {
-    #![proptest_config(common::proptest_config(40, 20261213))]
+    #![proptest_config(crate::common::proptest_config(10, 40, 20261213))]
 
     #[test]
     fn every_ngd_design_is_certified_or_a_clean_failure(
@@ -186,7 +185,7 @@ fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatr
 }
 
 proptest! {
-    #![proptest_config(common::proptest_config(200, 20261213))]
+    #![proptest_config(crate::common::proptest_config(200, 200, 20261213))]
 
     #[test]
     fn every_lqr_meets_its_residual_bound(

@@ -3,11 +3,9 @@
 //! CVXPY + Clarabel does on each): every one must end certified, the certificate re-verified
 //! here on the plant's original data, and the recovery steps recorded in summary.json.
 
-mod common;
-#[path = "support/verify.rs"]
-mod verify;
+use crate::support::verify;
 
-use common::*;
+use crate::common::*;
 use ngdctl::ngd::{self, NgdParams};
 use ngdctl::plant::{MatrixOrScalar, Plant, PlantSpec};
 use rayon::prelude::*;
@@ -60,6 +58,12 @@ fn fifty_random_plants_all_end_certified() {
         max_threads: 1,
         ..Default::default()
     };
+    // The reduced run (without NGDCTL_FULL_TESTS=1) designs the plants with n <= 8 only.
+    let full = crate::common::full_tests();
+    let cases: Vec<&Value> = cases
+        .iter()
+        .filter(|c| full || c["n"].as_u64().unwrap() <= 8)
+        .collect();
     let results: Vec<_> = cases
         .par_iter()
         .map(|c| {
@@ -71,7 +75,7 @@ fn fifty_random_plants_all_end_certified() {
         .collect();
     let mut failures = Vec::new();
     let (mut default_failed, mut balanced, mut constructive) = (0, 0, 0);
-    println!("{:<24} {:>6} {:<16} {:<8} attempts", "plant", "time", "cvxpy", "rho");
+    println!("{:<24} {:>6} {:<16} {:<8} residuals, attempts", "plant", "time", "cvxpy", "rho");
     for (c, (p, d, time)) in cases.iter().zip(&results) {
         let name = c["name"].as_str().unwrap();
         let d = match d {
@@ -115,9 +119,11 @@ fn fifty_random_plants_all_end_certified() {
             .map(|a| format!("{} → {}", a.settings.label, a.status))
             .collect();
         println!(
-            "{name:<24} {time:>6.2} {:<16} {:<8.6} {}",
+            "{name:<24} {time:>6.2} {:<16} {:<8.6} eq {:.1e} lmi {:.1e} {}",
             c["cvxpy_status"].as_str().unwrap(),
             v.rho,
+            v.equality_residual,
+            v.lmi_relative.iter().copied().fold(f64::INFINITY, f64::min),
             steps.join("; ")
         );
     }
@@ -129,10 +135,12 @@ fn fifty_random_plants_all_end_certified() {
         cases.len(),
         failures.join("\n")
     );
-    // The set exercises the recovery: Clarabel's defaults fail on some plants, and both the
-    // scaled solve and the constructive fallback are needed.
-    assert!(default_failed >= 5, "{default_failed}");
-    assert!(balanced >= 1 && constructive >= 1, "{balanced} {constructive}");
+    // The whole set exercises the recovery: Clarabel's defaults fail on some plants, and
+    // both the scaled solve and the constructive fallback are needed.
+    if full {
+        assert!(default_failed >= 5, "{default_failed}");
+        assert!(balanced >= 1 && constructive >= 1, "{balanced} {constructive}");
+    }
 }
 
 /// The recovery steps reach summary.json: a plant on which Clarabel's defaults fail, through

@@ -6,9 +6,8 @@
 //!
 //! Fixed seed, like tests/properties.rs; `NGDCTL_PROPTEST_SEED=random` explores.
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use ngdctl::grid::{self, Spacing};
 use ngdctl::plant;
 use proptest::prelude::*;
@@ -81,7 +80,7 @@ fn check_plant_text(text: &str) -> std::result::Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(common::proptest_config(256, 1213))]
+    #![proptest_config(crate::common::proptest_config(256, 256, 1213))]
 
     #[test]
     fn arbitrary_text_as_a_plant_file_is_a_plant_or_a_one_line_error(text in "(?s:.){0,300}") {
@@ -128,7 +127,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(common::proptest_config(48, 1213))]
+    #![proptest_config(crate::common::proptest_config(48, 48, 1213))]
 
     /// Option values through the real command line: the exit code is a documented one and
     /// stderr is one printable line.

@@ -1,7 +1,6 @@
 //! The claims of docs/theory.md, each tested numerically on the paper's plant.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use ngdctl::ngd::{self, certificate, NgdParams};
 use ngdctl::{linalg, plant, riccati};

@@ -1,5 +1,4 @@
 //! Helpers shared by the integration tests: fixture loading and running the binary.
-#![allow(dead_code)]
 
 use nalgebra::DMatrix;
 use serde_json::Value;
@@ -14,13 +13,8 @@ pub fn fixture(name: &str) -> Value {
 
 /// A JSON array of rows as a matrix.
 pub fn mat(v: &Value) -> DMatrix<f64> {
-    let rows: Vec<Vec<f64>> = v
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
-        .collect();
-    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("an array of rows of numbers");
+    ngdctl::linalg::from_rows(&rows).expect("a non-empty array of equal-length rows")
 }
 
 /// ‖a − b‖_F / ‖b‖_F.
@@ -123,16 +117,23 @@ pub const NGD_FILES: [&str; 10] = [
     "y.csv",
 ];
 
-/// Proptest settings shared by the property tests: `cases` cases (`NGDCTL_PROPTEST_CASES`
-/// overrides) from the fixed seed `seed`, so CI runs the same inputs every time;
+/// Whether the long randomised suites run their full counts: `NGDCTL_FULL_TESTS=1` (set by
+/// `.ci/run`). Without it they run a reduced count, so a newcomer's test run takes minutes.
+pub fn full_tests() -> bool {
+    std::env::var("NGDCTL_FULL_TESTS").is_ok_and(|v| v == "1")
+}
+
+/// Proptest settings shared by the property tests: `full` cases with [`full_tests`], else
+/// `quick` (`NGDCTL_PROPTEST_CASES` overrides both), from the fixed seed `seed`, so CI runs
+/// the same inputs every time;
 /// `NGDCTL_PROPTEST_SEED=S` picks another seed and `random` a new one each run (proptest
 /// prints a failing input and keeps it in the test's `.proptest-regressions` file).
-pub fn proptest_config(cases: u32, seed: u64) -> proptest::test_runner::Config {
+pub fn proptest_config(quick: u32, full: u32, seed: u64) -> proptest::test_runner::Config {
     use proptest::test_runner::RngSeed;
     let cases = std::env::var("NGDCTL_PROPTEST_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(cases);
+        .unwrap_or(if full_tests() { full } else { quick });
     let rng_seed = match std::env::var("NGDCTL_PROPTEST_SEED").as_deref() {
         Ok("random") => RngSeed::Random,
         Ok(s) => RngSeed::Fixed(s.parse().expect("NGDCTL_PROPTEST_SEED: a u64 or random")),

@@ -1,7 +1,6 @@
 //! Independent re-verification of an NGD design, from Y, F, Σ, M and K alone, with
-//! nalgebra (shared by tests/properties.rs and tests/recovery.rs through `#[path]`).
+//! nalgebra (shared by tests/properties.rs and tests/recovery.rs).
 //! It does not call the crate's certificate: it recomputes each of Theorem 1's conditions.
-#![allow(dead_code)]
 
 use nalgebra::DMatrix;
 
