@@ -8,6 +8,7 @@
 
 mod common;
 
+use common::mat;
 use common::{root, write_accuracy};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;
@@ -15,7 +16,6 @@ use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::time::Duration;
-use common::mat;
 
 fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
     let qube = ngdctl::plant::load(None).unwrap();

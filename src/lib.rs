@@ -8,13 +8,16 @@
 
 pub mod c2d;
 pub mod cli;
+pub mod controllability;
 pub mod error;
 pub mod export;
+pub mod format;
 pub mod grid;
 pub mod linalg;
 pub mod metrics;
 pub mod ngd;
 pub mod plant;
+pub mod report;
 pub mod riccati;
 pub mod sim;
 pub mod weights;

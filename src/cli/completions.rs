@@ -37,9 +37,15 @@ fn pages(cmd: clap::Command, out: &mut Vec<(String, Vec<u8>)>) -> Result<()> {
     let man = clap_mangen::Man::new(cmd);
     let mut buf = Vec::new();
     man.render(&mut buf)
-        .map_err(|e| Error::Numerical(format!("man page: {e}")))?;
+        .map_err(|e| render_failure(&man.get_filename(), e))?;
     out.push((man.get_filename(), buf));
     Ok(())
+}
+
+/// A man page that could not be rendered is an output failure (exit code 8), like a file
+/// that could not be written: nothing numerical is involved.
+fn render_failure(page: &str, problem: impl std::fmt::Display) -> Error {
+    Error::output(page, format!("cannot render the man page: {problem}"))
 }
 
 /// `ngdctl man`: ngdctl.1 on stdout, or every page written atomically into `--dir`.
@@ -53,7 +59,7 @@ pub fn man(args: ManArgs) -> Result<()> {
             // The top-level page comes last.
             let (_, top) = all
                 .pop()
-                .ok_or_else(|| Error::Numerical("man: no page rendered".into()))?;
+                .ok_or_else(|| render_failure("ngdctl.1", "no page rendered"))?;
             write_stdout(&top)
         }
         Some(dir) => {
@@ -63,5 +69,20 @@ pub fn man(args: ManArgs) -> Result<()> {
             }
             fs.commit(&dir).map(|_| ())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_man_page_render_failure_is_an_output_error() {
+        let e = render_failure("ngdctl-design.1", "broken pipe");
+        assert_eq!(e.exit_code(), 8);
+        assert_eq!(
+            e.to_string(),
+            "ngdctl-design.1: cannot render the man page: broken pipe"
+        );
     }
 }

@@ -3,13 +3,15 @@
 //! template plant file that validates as written.
 
 use super::{write_stdout, Format};
+use crate::controllability::{Analysis, ModeClass, SpectrumRange};
 use crate::error::{Error, Result};
-use crate::export::{self, json, FileSet};
+use crate::export::{json, FileSet};
+use crate::format;
 use crate::linalg::{self, PbhMode};
-use crate::plant::{self, Plant, MAX_DIM, UNIT_CIRCLE_TOL};
+use crate::plant::{self, Plant, MAX_DIM};
+use crate::report::{Envelope, PlantCheckReport, PlantNewReport, TimeDomain};
 use clap::{Args, Subcommand, ValueEnum};
-use nalgebra::{Complex, DMatrix};
-use serde_json::{json, Value};
+use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
@@ -46,10 +48,10 @@ pub struct Report {
 
 impl Report {
     /// Prints the text (built lazily) or the JSON document, unless --quiet.
-    fn print(&self, doc: &Value, text: impl FnOnce() -> String) -> Result<()> {
+    fn print(&self, doc: &impl serde::Serialize, text: impl FnOnce() -> String) -> Result<()> {
         match (self.quiet, self.format) {
             (true, _) => Ok(()),
-            (false, Format::Json) => write_stdout(json::to_string(doc).as_bytes()),
+            (false, Format::Json) => write_stdout(json::document(doc).as_bytes()),
             (false, Format::Text) => write_stdout(text().as_bytes()),
         }
     }
@@ -115,213 +117,11 @@ pub fn run(args: PlantArgs) -> Result<()> {
 // ---------------------------------------------------------------------------------------
 // plant check
 
-/// |λ| > 1 + tol: unstable; |λ| ≥ 1 − tol: marginal (on the unit circle); else stable.
-/// The same tolerance decides which modes the PBH stabilizability test requires.
-fn mode_class(z: Complex<f64>) -> &'static str {
-    let r = z.norm();
-    if r > 1.0 + UNIT_CIRCLE_TOL {
-        "unstable"
-    } else if r >= 1.0 - UNIT_CIRCLE_TOL {
-        "marginal"
-    } else {
-        "stable"
-    }
-}
-
-/// Rank and conditioning of the controllability matrix C = [B, AB, …, A^{n−1}B].
-struct Controllability {
-    /// Singular values of C, descending; `None` when forming C overflows.
-    singular_values: Option<Vec<f64>>,
-    /// Numerical rank: σᵢ > max(n, nm)·ε·σ₁ (numpy's matrix_rank rule).
-    rank: Option<usize>,
-    /// σ₁/σₙ (∞ when rank < n).
-    condition: Option<f64>,
-    /// Modes of A with their PBH margin σ_min([A − λI, B]) / max(1, ‖[A B]‖₂).
-    modes: Vec<PbhMode>,
-    /// Modes at or below the PBH tolerance ([`plant::uncontrollable_modes`]).
-    uncontrollable: Vec<PbhMode>,
-}
-
-/// C = [B, AB, …, A^{n−1}B] (n × nm).
-fn controllability_matrix(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let (n, m) = b.shape();
-    let mut c = DMatrix::zeros(n, n * m);
-    let mut block = b.clone();
-    for k in 0..n {
-        c.view_mut((0, k * m), (n, m)).copy_from(&block);
-        block = a * &block;
-    }
-    c
-}
-
-fn controllability(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Controllability> {
-    let (n, m) = b.shape();
-    let c = controllability_matrix(a, b);
-    let singular_values = if linalg::all_finite(&c) {
-        Some(linalg::singular_values(&c)?)
-    } else {
-        None
-    };
-    let rank = singular_values.as_ref().map(|s| {
-        let tol = (n.max(n * m) as f64) * linalg::EPS * s.first().copied().unwrap_or(0.0);
-        s.iter().filter(|&&x| x > tol).count()
-    });
-    let condition = singular_values.as_ref().map(|s| match (s.first(), s.get(n - 1)) {
-        (Some(&hi), Some(&lo)) if lo > 0.0 && rank == Some(n) => hi / lo,
-        _ => f64::INFINITY,
-    });
-    Ok(Controllability {
-        singular_values,
-        rank,
-        condition,
-        modes: linalg::pbh_modes(a, b)?,
-        uncontrollable: plant::uncontrollable_modes(a, b)?,
-    })
-}
-
-/// Eigenvalue range and condition number λ_max/λ_min of a symmetric matrix.
-fn spectrum_summary(w: &DMatrix<f64>) -> Result<(f64, f64, f64)> {
-    let ev = linalg::sym_eigenvalues(w)?;
-    let (lo, hi) = (ev[0], ev[ev.len() - 1]);
-    Ok((lo, hi, if lo > 0.0 { hi / lo } else { f64::INFINITY }))
-}
-
-/// Condition numbers above this make the rank of C meaningless in double precision.
-const ILL_CONDITIONED: f64 = 1e12;
-
-/// Everything `plant check` reports, computed once for both output formats.
-struct CheckReport {
-    plant: Plant,
-    eigenvalues: Vec<Complex<f64>>,
-    continuous_eigenvalues: Option<Vec<Complex<f64>>>,
-    ctrb: Controllability,
-    noise: (f64, f64, f64),
-    intensity: Option<(f64, f64, f64)>,
-    warnings: Vec<String>,
-}
-
-fn analyse(plant: Plant) -> Result<CheckReport> {
-    let eigenvalues = linalg::eigenvalues(&plant.a)?;
-    let continuous_eigenvalues = plant
-        .discretisation
-        .as_ref()
-        .map(|d| linalg::eigenvalues(&d.ac))
-        .transpose()?;
-    let ctrb = controllability(&plant.a, &plant.b)?;
-    let noise = spectrum_summary(&plant.w)?;
-    let intensity = plant
-        .discretisation
-        .as_ref()
-        .map(|d| spectrum_summary(&d.wc))
-        .transpose()?;
-    let mut warnings = plant.warnings.clone();
-    let n = plant.n();
-    match (ctrb.rank, ctrb.condition) {
-        (None, _) => warnings.push(format!(
-            "{}: the controllability matrix [B, AB, …, A^{}B] overflows double precision; the PBH test still decides stabilizability",
-            plant.origin,
-            n - 1
-        )),
-        (Some(r), _) if r < n && ctrb.uncontrollable.is_empty() => warnings.push(format!(
-            "{}: the controllability matrix has numerical rank {r} < {n}, but every mode passes the PBH test: C is too ill-conditioned to be trusted",
-            plant.origin
-        )),
-        (_, Some(c)) if c.is_finite() && c > ILL_CONDITIONED => warnings.push(format!(
-            "{}: the controllability matrix is ill-conditioned (condition number {c:.2e}); weakly controllable directions need large gains",
-            plant.origin
-        )),
-        _ => {}
-    }
-    if noise.2 > ILL_CONDITIONED {
-        warnings.push(format!(
-            "{}: W is ill-conditioned (condition number {:.2e})",
-            plant.origin, noise.2
-        ));
-    }
-    Ok(CheckReport {
-        plant,
-        eigenvalues,
-        continuous_eigenvalues,
-        ctrb,
-        noise,
-        intensity,
-        warnings,
-    })
-}
-
 fn check(args: CheckArgs) -> Result<()> {
-    let report = analyse(plant::load(args.plant.as_deref())?)?;
-    let doc = check_json(&report);
-    args.report.print(&doc, || check_text(&report))
-}
-
-/// JSON number or null for ±∞/NaN.
-fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
-}
-
-fn check_json(r: &CheckReport) -> Value {
-    let p = &r.plant;
-    let c = &r.ctrb;
-    let modes: Vec<Value> = c
-        .modes
-        .iter()
-        .map(|m| {
-            let z = m.eigenvalue;
-            json!({"re": z.re, "im": z.im, "abs": z.norm(), "class": mode_class(z), "pbh_relative_sigma_min": m.relative_sigma_min})
-        })
-        .collect();
-    let count = |class: &str| r.eigenvalues.iter().filter(|z| mode_class(**z) == class).count();
-    let spectral_radius = r.eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    json!({
-        "ngdctl_version": env!("CARGO_PKG_VERSION"),
-        "command": "plant check",
-        "valid": true,
-        "plant": super::outputs::plant_json(p),
-        "A": json::matrix(&p.a),
-        "B": json::matrix(&p.b),
-        "W": json::matrix(&p.w),
-        "open_loop": {
-            "eigenvalues": modes,
-            "spectral_radius": spectral_radius,
-            "unstable": count("unstable"),
-            "marginal": count("marginal"),
-            "stable": count("stable"),
-            "unit_circle_tolerance": UNIT_CIRCLE_TOL,
-            "continuous_eigenvalues": r.continuous_eigenvalues.as_ref().map(|e| json::eigenvalues(e)),
-        },
-        "controllability": {
-            "matrix": "[B, AB, ..., A^(n-1) B]",
-            "rank": c.rank,
-            "n": p.n(),
-            "condition_number": c.condition.map(num),
-            "singular_values": c.singular_values,
-            "pbh_tolerance": linalg::PBH_TOL,
-            "controllable": c.uncontrollable.is_empty(),
-            "stabilizable": true,
-            "uncontrollable_modes": json::eigenvalues(&c.uncontrollable.iter().map(|m| m.eigenvalue).collect::<Vec<_>>()),
-        },
-        "noise": {
-            "covariance_min_eigenvalue": r.noise.0,
-            "covariance_max_eigenvalue": r.noise.1,
-            "covariance_condition_number": num(r.noise.2),
-            "intensity_min_eigenvalue": r.intensity.map(|i| i.0),
-            "intensity_max_eigenvalue": r.intensity.map(|i| i.1),
-        },
-        "warnings": r.warnings,
-    })
-}
-
-fn sci(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.3e}")
-    } else {
-        "inf".into()
-    }
+    let plant = plant::load(args.plant.as_deref())?;
+    let analysis = Analysis::of(&plant)?;
+    let report = PlantCheckReport::new(&plant, &analysis);
+    args.report.print(&report, || check_text(&plant, &analysis))
 }
 
 fn with_units(names: &[String], units: &[String]) -> String {
@@ -333,9 +133,8 @@ fn with_units(names: &[String], units: &[String]) -> String {
         .join(", ")
 }
 
-fn check_text(r: &CheckReport) -> String {
-    let p = &r.plant;
-    let c = &r.ctrb;
+fn check_text(p: &Plant, r: &Analysis) -> String {
+    let c = &r.controllability;
     let (n, m) = (p.n(), p.m());
     let mut s = format!("plant {} ({}): valid\n", p.name, p.origin);
     if let Some(d) = &p.description {
@@ -388,7 +187,7 @@ fn check_text(r: &CheckReport) -> String {
             "  {:<cw$}  {:>10.6}  {:<8}  {:>10.2e}\n",
             plant::format_complex(z),
             z.norm(),
-            mode_class(z),
+            ModeClass::of(z).name(),
             mode.relative_sigma_min
         );
     }
@@ -398,13 +197,12 @@ fn check_text(r: &CheckReport) -> String {
             super::outputs::eigen_list(e)
         );
     }
-    let count = |class: &str| r.eigenvalues.iter().filter(|z| mode_class(**z) == class).count();
     s += &format!(
         "  spectral radius {:.6}: {} unstable, {} marginal, {} stable\n",
-        r.eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max),
-        count("unstable"),
-        count("marginal"),
-        count("stable")
+        r.spectral_radius(),
+        r.count(ModeClass::Unstable),
+        r.count(ModeClass::Marginal),
+        r.count(ModeClass::Stable)
     );
     s += "controllability:\n";
     match (&c.singular_values, c.rank) {
@@ -412,9 +210,9 @@ fn check_text(r: &CheckReport) -> String {
             s += &format!(
                 "  [B, AB, ..., A^{}B]: rank {rank} of {n}, condition number {} (singular values {} ... {})\n",
                 n - 1,
-                sci(c.condition.unwrap_or(f64::INFINITY)),
-                sci(sv[0]),
-                sci(sv[(n - 1).min(sv.len() - 1)])
+                format::sci(c.condition.unwrap_or(f64::INFINITY)),
+                format::sci(sv[0]),
+                format::sci(sv[(n - 1).min(sv.len() - 1)])
             );
         }
         _ => s += &format!("  [B, AB, ..., A^{}B]: overflows double precision\n", n - 1),
@@ -422,7 +220,7 @@ fn check_text(r: &CheckReport) -> String {
     let needed: Vec<&PbhMode> = c
         .modes
         .iter()
-        .filter(|m| mode_class(m.eigenvalue) != "stable")
+        .filter(|m| ModeClass::of(m.eigenvalue) != ModeClass::Stable)
         .collect();
     match needed.iter().map(|m| m.relative_sigma_min).reduce(f64::min) {
         Some(worst) => {
@@ -435,7 +233,7 @@ fn check_text(r: &CheckReport) -> String {
     } else {
         "  stabilizable, not controllable (see warnings)\n"
     };
-    let (lo, hi, k) = r.noise;
+    let (lo, hi, k) = (r.noise.min, r.noise.max, r.noise.condition);
     s += &format!(
         "noise covariance W{}: eigenvalues in [{}, {}], condition number {}\n",
         if p.discretisation.is_some() {
@@ -443,15 +241,15 @@ fn check_text(r: &CheckReport) -> String {
         } else {
             ""
         },
-        sci(lo),
-        sci(hi),
-        sci(k)
+        format::sci(lo),
+        format::sci(hi),
+        format::sci(k)
     );
-    if let Some((lo, hi, _)) = r.intensity {
+    if let Some(SpectrumRange { min: lo, max: hi, .. }) = r.intensity {
         s += &format!(
             "noise intensity Wc (per second): eigenvalues in [{}, {}]\n",
-            sci(lo),
-            sci(hi)
+            format::sci(lo),
+            format::sci(hi)
         );
     }
     if r.warnings.is_empty() {
@@ -468,22 +266,12 @@ fn check_text(r: &CheckReport) -> String {
 // ---------------------------------------------------------------------------------------
 // plant new
 
-/// A number as TOML: shortest round-trip form, always with a '.' or an exponent.
-fn toml_num(x: f64) -> String {
-    let s = export::fmt_f64(x);
-    if s.contains(['.', 'e', 'E']) {
-        s
-    } else {
-        format!("{s}.0")
-    }
-}
-
 fn toml_matrix(m: &DMatrix<f64>) -> String {
     let mut s = String::from("[\n");
     for row in m.row_iter() {
         s += &format!(
             "  [{}],\n",
-            row.iter().map(|&x| toml_num(x)).collect::<Vec<_>>().join(", ")
+            row.iter().map(|&x| format::toml(x)).collect::<Vec<_>>().join(", ")
         );
     }
     s.push(']');
@@ -569,15 +357,15 @@ pub fn template(name: &str, n: usize, m: usize, time: TimeArg, ts: f64) -> Strin
          \n\
          # Initial state of the noise-free trajectories (default: 0.1 in every state).\n\
          x0 = {x0}\n",
-        ts = toml_num(ts),
+        ts = format::toml(ts),
         states = toml_strings(&states),
         state_units = toml_strings(&empty(n)),
         inputs = toml_strings(&inputs),
         input_units = toml_strings(&empty(m)),
         a = toml_matrix(&a),
         b = toml_matrix(&b),
-        w = toml_num(w),
-        x0 = format!("[{}]", vec![toml_num(plant::DEFAULT_X0); n].join(", ")),
+        w = format::toml(w),
+        x0 = format!("[{}]", vec![format::toml(plant::DEFAULT_X0); n].join(", ")),
     )
 }
 
@@ -606,20 +394,22 @@ fn new(args: NewArgs) -> Result<()> {
         return Err(Error::output(&path, "exists; pass --force to overwrite it"));
     }
     write_file(&path, &text)?;
-    let doc = json!({
-        "ngdctl_version": env!("CARGO_PKG_VERSION"),
-        "command": "plant new",
-        "file": origin,
-        "name": plant.name,
-        "time": if plant.discretisation.is_some() { "continuous" } else { "discrete" },
-        "n": plant.n(),
-        "m": plant.m(),
-        "sample_time": plant.sample_time,
-    });
-    args.report.print(&doc, || {
+    let report = PlantNewReport {
+        envelope: Envelope::new("plant new"),
+        file: &origin,
+        name: &plant.name,
+        time: TimeDomain::of(&plant),
+        n: plant.n(),
+        m: plant.m(),
+        sample_time: plant.sample_time,
+    };
+    args.report.print(&report, || {
         format!(
             "wrote {origin}: a {}-time template with {} state{} and {} input{} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
-            doc["time"].as_str().unwrap_or_default(),
+            match report.time {
+                TimeDomain::Continuous => "continuous",
+                TimeDomain::Discrete => "discrete",
+            },
             plant.n(),
             if plant.n() == 1 { "" } else { "s" },
             plant.m(),
@@ -667,7 +457,7 @@ mod tests {
                 assert_eq!(d.is_some(), time == TimeArg::Continuous);
                 // Controllable from u1 alone: every mode passes PBH, and C has full numerical
                 // rank while its conditioning (about Ts^-(n-1)) allows it.
-                let c = controllability(&p.a, &p.b).unwrap();
+                let c = crate::controllability::Controllability::of(&p.a, &p.b).unwrap();
                 assert!(c.uncontrollable.is_empty(), "{n}x{m} {time:?}");
                 if n <= 6 {
                     assert_eq!(c.rank, Some(n), "{n}x{m} {time:?}");
@@ -689,41 +479,5 @@ mod tests {
             c.contains("A = [\n  [0.0, 1.0],\n  [0.0, 0.0],\n]") && c.contains("W = 0.01"),
             "{c}"
         );
-    }
-
-    #[test]
-    fn controllability_of_a_double_integrator() {
-        // A = [[1, T], [0, 1]], B = [T²/2, T]: C = [[T²/2, 3T²/2], [T, T]], rank 2.
-        let t = 0.1;
-        let a = DMatrix::from_row_slice(2, 2, &[1.0, t, 0.0, 1.0]);
-        let b = DMatrix::from_row_slice(2, 1, &[t * t / 2.0, t]);
-        let c = controllability_matrix(&a, &b);
-        assert_eq!(c, DMatrix::from_row_slice(2, 2, &[t * t / 2.0, 1.5 * t * t, t, t]));
-        let r = controllability(&a, &b).unwrap();
-        assert_eq!(r.rank, Some(2));
-        // σ₁/σ₂ of C by the closed form for a 2x2: σ₁σ₂ = |det C|, σ₁² + σ₂² = ‖C‖_F².
-        let det = (c[(0, 0)] * c[(1, 1)] - c[(0, 1)] * c[(1, 0)]).abs();
-        let f2 = c.norm_squared();
-        let s1 = ((f2 + (f2 * f2 - 4.0 * det * det).sqrt()) / 2.0).sqrt();
-        let cond = s1 * s1 / det;
-        assert!(
-            (r.condition.unwrap() - cond).abs() <= 1e-10 * cond,
-            "{:?} vs {cond}",
-            r.condition
-        );
-        // An uncontrollable pair: rank 1, condition ∞.
-        let b = DMatrix::from_row_slice(2, 1, &[1.0, 0.0]);
-        let r = controllability(&a, &b).unwrap();
-        assert_eq!(r.rank, Some(1));
-        assert_eq!(r.condition, Some(f64::INFINITY));
-        assert_eq!(r.uncontrollable.len(), 2);
-    }
-
-    #[test]
-    fn mode_classes() {
-        assert_eq!(mode_class(Complex::new(1.2, 0.0)), "unstable");
-        assert_eq!(mode_class(Complex::new(0.0, 1.0)), "marginal");
-        assert_eq!(mode_class(Complex::new(1.0 + 1e-12, 0.0)), "marginal");
-        assert_eq!(mode_class(Complex::new(0.5, 0.5)), "stable");
     }
 }

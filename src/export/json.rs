@@ -27,3 +27,13 @@ pub fn to_string(v: &Value) -> String {
     s.push('\n');
     s
 }
+
+/// A typed report as a pretty-printed JSON document with a trailing newline. The report is
+/// first turned into a `serde_json::Value`, so object keys come out sorted, like every
+/// document ngdctl writes.
+pub fn document(report: &impl serde::Serialize) -> String {
+    match serde_json::to_value(report) {
+        Ok(v) => to_string(&v),
+        Err(e) => format!("{{\"error\": {:?}}}\n", e.to_string()),
+    }
+}

@@ -1,0 +1,364 @@
+//! The typed reports ngdctl writes as JSON: each is a `Serialize` struct whose fields, with
+//! their doc comments, are the schema of a `summary.json` or `--format json` document
+//! (docs/outputs.md describes the same fields). Reports only describe results computed in
+//! the layers below; `export::json` turns them into text.
+//!
+//! Matrices serialise as arrays of rows, eigenvalues as `{re, im, abs}`, and non-finite
+//! numbers (an infinite condition number) as `null`.
+
+use crate::c2d::Discretisation;
+use crate::controllability::{Analysis, ModeClass};
+use crate::linalg::PBH_TOL;
+use crate::plant::{Plant, UNIT_CIRCLE_TOL};
+use nalgebra::{Complex, DMatrix};
+use serde::{Serialize, Serializer};
+
+/// Serialises a matrix as an array of rows.
+pub fn rows<S: Serializer>(m: &DMatrix<f64>, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(m.row_iter().map(|r| r.iter().copied().collect::<Vec<f64>>()))
+}
+
+/// Serialises a vector as an array of numbers.
+pub fn vector<S: Serializer>(v: &nalgebra::DVector<f64>, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(v.iter())
+}
+
+/// One eigenvalue z.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Eigenvalue {
+    /// Re z.
+    pub re: f64,
+    /// Im z.
+    pub im: f64,
+    /// |z|.
+    pub abs: f64,
+}
+
+impl Eigenvalue {
+    /// The report of every eigenvalue in `eigs`, in the given order.
+    pub fn all(eigs: &[Complex<f64>]) -> Vec<Eigenvalue> {
+        eigs.iter().map(|&z| Eigenvalue::from(z)).collect()
+    }
+}
+
+impl From<Complex<f64>> for Eigenvalue {
+    fn from(z: Complex<f64>) -> Self {
+        Eigenvalue {
+            re: z.re,
+            im: z.im,
+            abs: z.norm(),
+        }
+    }
+}
+
+/// The keys every document starts with.
+#[derive(Debug, Clone, Serialize)]
+pub struct Envelope {
+    /// The ngdctl version that wrote the document.
+    pub ngdctl_version: &'static str,
+    /// The command that produced it (`plant check`, `plant new`, …).
+    pub command: &'static str,
+}
+
+impl Envelope {
+    /// The envelope of `command` for this build.
+    pub fn new(command: &'static str) -> Self {
+        Envelope {
+            ngdctl_version: env!("CARGO_PKG_VERSION"),
+            command,
+        }
+    }
+}
+
+/// How the file gave the model.
+#[derive(Debug, Clone, Copy, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeDomain {
+    /// x[k+1] = A x[k] + B u[k] + w[k].
+    Discrete,
+    /// dx/dt = Ac x + Bc u + w(t), discretised by zero-order hold.
+    Continuous,
+}
+
+impl TimeDomain {
+    /// The domain the plant file was written in.
+    pub fn of(plant: &Plant) -> Self {
+        match plant.discretisation {
+            Some(_) => TimeDomain::Continuous,
+            None => TimeDomain::Discrete,
+        }
+    }
+}
+
+/// The continuous-time model of a `time = "continuous"` file and its discretisation.
+#[derive(Debug, Clone, Serialize)]
+pub struct DiscretisationReport<'a> {
+    /// How u is held between samples (`zoh`).
+    pub method: &'static str,
+    /// How the per-step noise covariance W was computed (`van_loan`).
+    pub noise_method: &'static str,
+    /// Interval halvings k: Van Loan over Ts/2ᵏ, then k doublings (0: one step).
+    pub noise_doublings: u32,
+    /// Ts in seconds.
+    pub sample_time: f64,
+    /// The given Ac (1/s).
+    #[serde(rename = "A_continuous", serialize_with = "rows")]
+    pub a_continuous: &'a DMatrix<f64>,
+    /// The given Bc.
+    #[serde(rename = "B_continuous", serialize_with = "rows")]
+    pub b_continuous: &'a DMatrix<f64>,
+    /// The given noise intensity Wc (state unit² per second).
+    #[serde(rename = "W_intensity", serialize_with = "rows")]
+    pub w_intensity: &'a DMatrix<f64>,
+    /// The discrete A = e^(Ac Ts) every result uses.
+    #[serde(rename = "A", serialize_with = "rows")]
+    pub a: &'a DMatrix<f64>,
+    /// The discrete B.
+    #[serde(rename = "B", serialize_with = "rows")]
+    pub b: &'a DMatrix<f64>,
+    /// The discrete per-step noise covariance W.
+    #[serde(rename = "W", serialize_with = "rows")]
+    pub w: &'a DMatrix<f64>,
+}
+
+/// The plant block of every document.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantReport<'a> {
+    /// Short filesystem-safe name (the default output folder).
+    pub name: &'a str,
+    /// The file it came from, or `<bundled qube_servo2>`.
+    pub origin: &'a str,
+    /// The file's description, if any.
+    pub description: Option<&'a str>,
+    /// How the file gave the model.
+    pub time: TimeDomain,
+    /// Number of states.
+    pub n: usize,
+    /// Number of inputs.
+    pub m: usize,
+    /// Ts in seconds.
+    pub sample_time: f64,
+    /// State names.
+    pub states: &'a [String],
+    /// Input names.
+    pub inputs: &'a [String],
+    /// State units (empty strings where none were given).
+    pub state_units: &'a [String],
+    /// Input units.
+    pub input_units: &'a [String],
+    /// Initial state of the noise-free trajectories.
+    #[serde(serialize_with = "vector")]
+    pub x0: &'a nalgebra::DVector<f64>,
+    /// Non-fatal findings of validation.
+    pub warnings: &'a [String],
+    /// For a continuous-time file: the given model and how it was discretised; else null.
+    pub discretisation: Option<DiscretisationReport<'a>>,
+}
+
+impl<'a> PlantReport<'a> {
+    /// The report of a validated plant.
+    pub fn new(plant: &'a Plant) -> Self {
+        let discretisation = plant
+            .discretisation
+            .as_ref()
+            .map(|d: &'a Discretisation| DiscretisationReport {
+                method: Discretisation::METHOD,
+                noise_method: Discretisation::NOISE_METHOD,
+                noise_doublings: d.noise_doublings,
+                sample_time: plant.sample_time,
+                a_continuous: &d.ac,
+                b_continuous: &d.bc,
+                w_intensity: &d.wc,
+                a: &plant.a,
+                b: &plant.b,
+                w: &plant.w,
+            });
+        PlantReport {
+            name: &plant.name,
+            origin: &plant.origin,
+            description: plant.description.as_deref(),
+            time: TimeDomain::of(plant),
+            n: plant.n(),
+            m: plant.m(),
+            sample_time: plant.sample_time,
+            states: &plant.states,
+            inputs: &plant.inputs,
+            state_units: &plant.state_units,
+            input_units: &plant.input_units,
+            x0: &plant.x0,
+            warnings: &plant.warnings,
+            discretisation,
+        }
+    }
+}
+
+/// One open-loop mode in `plant check`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeReport {
+    /// The eigenvalue z of A.
+    #[serde(flatten)]
+    pub eigenvalue: Eigenvalue,
+    /// Where z lies relative to the unit circle.
+    pub class: ModeClass,
+    /// PBH margin σ_min([A − zI, B]) / max(1, ‖[A B]‖₂); uncontrollable at or below 1e-9.
+    pub pbh_relative_sigma_min: f64,
+}
+
+/// The `open_loop` block of `plant check`.
+#[derive(Debug, Clone, Serialize)]
+pub struct OpenLoopReport {
+    /// Every mode of A.
+    pub eigenvalues: Vec<ModeReport>,
+    /// ρ(A).
+    pub spectral_radius: f64,
+    /// Number of unstable modes.
+    pub unstable: usize,
+    /// Number of modes on the unit circle.
+    pub marginal: usize,
+    /// Number of stable modes.
+    pub stable: usize,
+    /// The tolerance of the classes around |z| = 1.
+    pub unit_circle_tolerance: f64,
+    /// Eigenvalues s of Ac (1/s) for a continuous-time file; else null.
+    pub continuous_eigenvalues: Option<Vec<Eigenvalue>>,
+}
+
+/// The `controllability` block of `plant check`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllabilityReport {
+    /// Which matrix the rank and condition number are of.
+    pub matrix: &'static str,
+    /// Its numerical rank (null when it overflows).
+    pub rank: Option<usize>,
+    /// Number of states.
+    pub n: usize,
+    /// σ₁/σₙ (null when infinite or when the matrix overflows).
+    pub condition_number: Option<f64>,
+    /// Its singular values, descending (null when it overflows).
+    pub singular_values: Option<Vec<f64>>,
+    /// The relative PBH tolerance.
+    pub pbh_tolerance: f64,
+    /// Every mode passes PBH.
+    pub controllable: bool,
+    /// Every unstable or marginal mode passes PBH (always true for a valid plant).
+    pub stabilizable: bool,
+    /// The modes at or below the PBH tolerance.
+    pub uncontrollable_modes: Vec<Eigenvalue>,
+}
+
+/// The `noise` block of `plant check`.
+#[derive(Debug, Clone, Serialize)]
+pub struct NoiseReport {
+    /// λ_min(W).
+    pub covariance_min_eigenvalue: f64,
+    /// λ_max(W).
+    pub covariance_max_eigenvalue: f64,
+    /// λ_max/λ_min of W (null when infinite).
+    pub covariance_condition_number: f64,
+    /// λ_min(Wc) for a continuous-time file; else null.
+    pub intensity_min_eigenvalue: Option<f64>,
+    /// λ_max(Wc) for a continuous-time file; else null.
+    pub intensity_max_eigenvalue: Option<f64>,
+}
+
+/// The `plant check --format json` document.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantCheckReport<'a> {
+    /// Version and command.
+    #[serde(flatten)]
+    pub envelope: Envelope,
+    /// Always true: an invalid file is an error, not a report.
+    pub valid: bool,
+    /// The plant.
+    pub plant: PlantReport<'a>,
+    /// The discrete A.
+    #[serde(rename = "A", serialize_with = "rows")]
+    pub a: &'a DMatrix<f64>,
+    /// The discrete B.
+    #[serde(rename = "B", serialize_with = "rows")]
+    pub b: &'a DMatrix<f64>,
+    /// The per-step noise covariance W.
+    #[serde(rename = "W", serialize_with = "rows")]
+    pub w: &'a DMatrix<f64>,
+    /// Open-loop modes.
+    pub open_loop: OpenLoopReport,
+    /// Controllability of (A, B).
+    pub controllability: ControllabilityReport,
+    /// Spectrum of the noise.
+    pub noise: NoiseReport,
+    /// Validation's and the analysis' warnings.
+    pub warnings: &'a [String],
+}
+
+impl<'a> PlantCheckReport<'a> {
+    /// The report of `plant` and its analysis.
+    pub fn new(plant: &'a Plant, r: &'a Analysis) -> Self {
+        let c = &r.controllability;
+        let eigenvalues = c
+            .modes
+            .iter()
+            .map(|m| ModeReport {
+                eigenvalue: m.eigenvalue.into(),
+                class: ModeClass::of(m.eigenvalue),
+                pbh_relative_sigma_min: m.relative_sigma_min,
+            })
+            .collect();
+        let uncontrollable: Vec<Complex<f64>> = c.uncontrollable.iter().map(|m| m.eigenvalue).collect();
+        PlantCheckReport {
+            envelope: Envelope::new("plant check"),
+            valid: true,
+            plant: PlantReport::new(plant),
+            a: &plant.a,
+            b: &plant.b,
+            w: &plant.w,
+            open_loop: OpenLoopReport {
+                eigenvalues,
+                spectral_radius: r.spectral_radius(),
+                unstable: r.count(ModeClass::Unstable),
+                marginal: r.count(ModeClass::Marginal),
+                stable: r.count(ModeClass::Stable),
+                unit_circle_tolerance: UNIT_CIRCLE_TOL,
+                continuous_eigenvalues: r.continuous_eigenvalues.as_deref().map(Eigenvalue::all),
+            },
+            controllability: ControllabilityReport {
+                matrix: "[B, AB, ..., A^(n-1) B]",
+                rank: c.rank,
+                n: plant.n(),
+                condition_number: c.condition,
+                singular_values: c.singular_values.clone(),
+                pbh_tolerance: PBH_TOL,
+                controllable: c.uncontrollable.is_empty(),
+                stabilizable: true,
+                uncontrollable_modes: Eigenvalue::all(&uncontrollable),
+            },
+            noise: NoiseReport {
+                covariance_min_eigenvalue: r.noise.min,
+                covariance_max_eigenvalue: r.noise.max,
+                covariance_condition_number: r.noise.condition,
+                intensity_min_eigenvalue: r.intensity.map(|i| i.min),
+                intensity_max_eigenvalue: r.intensity.map(|i| i.max),
+            },
+            warnings: &r.warnings,
+        }
+    }
+}
+
+/// The `plant new --format json` document.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantNewReport<'a> {
+    /// Version and command.
+    #[serde(flatten)]
+    pub envelope: Envelope,
+    /// The file written.
+    pub file: &'a str,
+    /// The template's plant name.
+    pub name: &'a str,
+    /// Whether the template gives discrete- or continuous-time matrices.
+    pub time: TimeDomain,
+    /// Number of states.
+    pub n: usize,
+    /// Number of inputs.
+    pub m: usize,
+    /// Ts in seconds.
+    pub sample_time: f64,
+}
