@@ -165,6 +165,7 @@ fn check_square(what: &str, m: &DMatrix<f64>, n: usize) -> Result<()> {
 
 /// Padé degrees m and the largest ‖A‖₁ θₘ for which rₘ(A) = e^A to unit roundoff (Higham
 /// 2005, Table 2.3), for m = 3, 5, 7, 9; above θ₉ the argument is scaled for m = 13.
+#[allow(clippy::excessive_precision)] // Higham's published digits, rounded by the compiler
 const THETA: [(usize, f64); 4] = [
     (3, 1.495585217958292e-2),
     (5, 2.539398330063230e-1),

@@ -156,7 +156,8 @@ fn stiff_non_normal_plant_matches_the_closed_form() {
     assert!(e <= 1e-12, "{e:e}");
     let one_step = c2d::van_loan(&ac, &wc, t);
     assert!(
-        one_step.map_or(true, |w| !(rel(&w, &want) < 1e-3)),
+        // A NaN error counts as a failure too.
+        one_step.map_or(true, |w| rel(&w, &want).partial_cmp(&1e-3) != Some(std::cmp::Ordering::Less)),
         "one-step Van Loan was expected to fail here"
     );
     // Ad against the eigen-decomposition.
@@ -254,9 +255,9 @@ fn qube_discretisation_matches_the_documented_table() {
         [0.0, 2.405005, -0.148786, 0.933170],
     ];
     let bd = [0.002318, 0.002264, 0.447879, 0.435046];
-    for i in 0..4 {
-        for j in 0..4 {
-            assert!((p.a[(i, j)] - ad[i][j]).abs() <= 5e-7, "Ad[{i},{j}] = {}", p.a[(i, j)]);
+    for (i, row) in ad.iter().enumerate() {
+        for (j, &want) in row.iter().enumerate() {
+            assert!((p.a[(i, j)] - want).abs() <= 5e-7, "Ad[{i},{j}] = {}", p.a[(i, j)]);
         }
         assert!((p.b[(i, 0)] - bd[i]).abs() <= 5e-7, "Bd[{i}] = {}", p.b[(i, 0)]);
     }

@@ -356,7 +356,7 @@ pub fn template(name: &str, n: usize, m: usize, time: TimeArg, ts: f64) -> Strin
          W = {w}\n\
          \n\
          # Initial state of the noise-free trajectories (default: 0.1 in every state).\n\
-         x0 = {x0}\n",
+         x0 = [{x0}]\n",
         ts = format::toml(ts),
         states = toml_strings(&states),
         state_units = toml_strings(&empty(n)),
@@ -365,7 +365,7 @@ pub fn template(name: &str, n: usize, m: usize, time: TimeArg, ts: f64) -> Strin
         a = toml_matrix(&a),
         b = toml_matrix(&b),
         w = format::toml(w),
-        x0 = format!("[{}]", vec![format::toml(plant::DEFAULT_X0); n].join(", ")),
+        x0 = vec![format::toml(plant::DEFAULT_X0); n].join(", "),
     )
 }
 
