@@ -40,9 +40,13 @@ impl Discretisation {
 /// A discretised plant: Ad, Bd, Wd and the record of how they were obtained.
 #[derive(Debug, Clone)]
 pub struct Discretised {
+    /// Ad = e^(Ac Ts).
     pub ad: DMatrix<f64>,
+    /// Bd = ∫₀^Ts e^(Ac s) ds Bc.
     pub bd: DMatrix<f64>,
+    /// Wd = ∫₀^Ts e^(Ac s) Wc e^(Acᵀ s) ds, the per-step noise covariance.
     pub wd: DMatrix<f64>,
+    /// The continuous-time model and how it was discretised.
     pub record: Discretisation,
 }
 

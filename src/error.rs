@@ -18,14 +18,22 @@ pub enum Error {
     /// The plant file cannot be read, parsed or accepted.
     #[error("{}: {}: {}", printable(file), printable(field), printable(problem))]
     Plant {
+        /// The file (or `<bundled qube_servo2>`).
         file: String,
+        /// The TOML key or matrix entry, e.g. `A[2][3]`.
         field: String,
+        /// What is wrong with it.
         problem: String,
     },
 
     /// (A, B) has an uncontrollable mode on or outside the unit circle.
     #[error("{}: A, B: not stabilizable: {}", printable(file), printable(problem))]
-    NotStabilizable { file: String, problem: String },
+    NotStabilizable {
+        /// The file (or the routine that found it, e.g. `dare`).
+        file: String,
+        /// The mode and its PBH margin.
+        problem: String,
+    },
 
     /// The solver proved the problem infeasible.
     #[error("infeasible: {}", printable(.0))]
@@ -45,7 +53,12 @@ pub enum Error {
 
     /// Results could not be written.
     #[error("{}: {}", printable(&path.display().to_string()), printable(problem))]
-    Output { path: PathBuf, problem: String },
+    Output {
+        /// The file or folder.
+        path: PathBuf,
+        /// What failed.
+        problem: String,
+    },
 
     /// Some, but not all, points of a sweep failed (results were still written).
     #[error("{}", printable(.0))]

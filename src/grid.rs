@@ -9,7 +9,9 @@ pub const MAX_POINTS: usize = 1_000_000;
 /// How a `START:STOP:COUNT` spec is spaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Spacing {
+    /// Equal differences between neighbours.
     Linear,
+    /// Equal ratios between neighbours.
     Log,
 }
 

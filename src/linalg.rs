@@ -217,6 +217,7 @@ fn smith(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
 /// σ_min([A − λI, B]) relative to ‖[A, B]‖₂.
 #[derive(Debug, Clone, Copy)]
 pub struct PbhMode {
+    /// The eigenvalue λ of A.
     pub eigenvalue: Complex<f64>,
     /// σ_min([A − λI, B]) / max(1, ‖[A, B]‖₂).
     pub relative_sigma_min: f64,

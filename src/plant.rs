@@ -36,6 +36,7 @@ pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
 pub struct Plant {
     /// Short filesystem-safe name, used for the default output folder.
     pub name: String,
+    /// The file's free-text description.
     pub description: Option<String>,
     /// Sample time Ts in seconds.
     pub sample_time: f64,
@@ -45,9 +46,13 @@ pub struct Plant {
     pub b: DMatrix<f64>,
     /// n×n process-noise covariance (symmetric positive definite).
     pub w: DMatrix<f64>,
+    /// State names (x1, x2, … when the file gives none).
     pub states: Vec<String>,
+    /// Input names (u1, u2, … when the file gives none).
     pub inputs: Vec<String>,
+    /// One unit per state (empty strings when the file gives none).
     pub state_units: Vec<String>,
+    /// One unit per input.
     pub input_units: Vec<String>,
     /// Initial state for noise-free trajectories.
     pub x0: DVector<f64>,
@@ -78,25 +83,38 @@ impl Plant {
 /// The parsed file before validation: every field present in the TOML, typed.
 #[derive(Debug, Clone, Default)]
 pub struct PlantSpec {
+    /// `name`: the plant's short name.
     pub name: Option<String>,
     /// `"discrete"` (default) or `"continuous"`.
     pub time: Option<String>,
+    /// `description`: free text.
     pub description: Option<String>,
+    /// `sample_time`: Ts in seconds.
     pub sample_time: Option<f64>,
+    /// `A`, as rows.
     pub a: Option<Vec<Vec<f64>>>,
+    /// `B`, as rows.
     pub b: Option<Vec<Vec<f64>>>,
+    /// `W`: a matrix or a scalar s meaning s·I.
     pub w: Option<MatrixOrScalar>,
+    /// `states`: state names.
     pub states: Option<Vec<String>>,
+    /// `inputs`: input names.
     pub inputs: Option<Vec<String>>,
+    /// `state_units`: one unit per state.
     pub state_units: Option<Vec<String>>,
+    /// `input_units`: one unit per input.
     pub input_units: Option<Vec<String>>,
+    /// `x0`: the initial state of the noise-free trajectories.
     pub x0: Option<Vec<f64>>,
 }
 
 /// `W` may be a matrix or a scalar s meaning s·I.
 #[derive(Debug, Clone)]
 pub enum MatrixOrScalar {
+    /// A matrix, as rows.
     Matrix(Vec<Vec<f64>>),
+    /// s meaning s·I.
     Scalar(f64),
 }
 
@@ -349,7 +367,9 @@ fn to_dmatrix(rows: &[Vec<f64>]) -> DMatrix<f64> {
 /// Whether a plant file gives discrete- or continuous-time matrices (the `time` field).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Time {
+    /// x[k+1] = A x[k] + B u[k] + w[k].
     Discrete,
+    /// dx/dt = A x + B u + w(t), discretised by zero-order hold.
     Continuous,
 }
 

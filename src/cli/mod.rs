@@ -30,10 +30,12 @@ use std::path::PathBuf;
     after_help = "Examples:\n  ngdctl design --alpha 0.018\n  ngdctl compare --noise --seed 1\n  ngdctl plant check my_plant.toml\n  ngdctl plant new my_plant --states 4 --inputs 1\n  ngdctl completions bash > ~/.local/share/bash-completion/completions/ngdctl\n  ngdctl man > ngdctl.1\n\nResults go to stdout (--format json: one JSON document), errors to stderr as one line.\nExit codes: 0 ok, 1 numerical failure, 2 usage, 3 plant file, 4 not stabilizable, 5 infeasible,\n6 solver failed, 7 certificate failed, 8 output, 9 not NGD-representable, 10 partial sweep failure."
 )]
 pub struct Cli {
+    /// The command to run.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// The commands of ngdctl.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Synthesise and certify an NGD gain (Theorem 1) and write it with its trajectory.
