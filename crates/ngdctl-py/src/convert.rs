@@ -1,0 +1,257 @@
+//! NumPy in and out, and the one argument helper every entry point shares: (A, B) or a
+//! discrete-time `control.StateSpace` (duck-typed: attributes `A`, `B`, `dt`), followed by
+//! the function's data arguments, positional or by keyword.
+
+use crate::core::{self, Noise};
+use nalgebra::{Complex, DMatrix};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+/// `obj` as a real float64 array of any dimension; ValueError for complex, non-numeric or
+/// ragged input and for entries that are not finite or exceed the plant file's magnitude.
+fn real_array(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| PyValueError::new_err(format!("{name}: not an array of numbers ({e})")))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "i" | "u" | "f") {
+        let dtype = arr.getattr("dtype")?.str()?.to_string();
+        return Err(PyValueError::new_err(format!(
+            "{name}: dtype {dtype} is not supported (expected real numbers: float64 or an integer type)"
+        )));
+    }
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    kwargs.set_item("order", "C")?;
+    let arr = np.call_method("asarray", (arr,), Some(&kwargs))?;
+    let arr = arr.cast_into::<PyArrayDyn<f64>>()?;
+    let view = arr.readonly();
+    let view = view.as_array();
+    let shape = view.shape().to_vec();
+    let data: Vec<f64> = view.iter().copied().collect();
+    if let Some((i, x)) = data
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !x.is_finite() || x.abs() > core::MAX_ABS)
+    {
+        return Err(PyValueError::new_err(format!(
+            "{name}: entry {} is {x} (entries must be finite, |x| <= {:e})",
+            index(&shape, i),
+            core::MAX_ABS
+        )));
+    }
+    Ok((shape, data))
+}
+
+/// The NumPy index of flat (row-major) position `i`, e.g. "[1, 2]".
+fn index(shape: &[usize], mut i: usize) -> String {
+    let mut idx = vec![0; shape.len()];
+    for (k, &d) in shape.iter().enumerate().rev() {
+        idx[k] = i % d.max(1);
+        i /= d.max(1);
+    }
+    format!("{idx:?}")
+}
+
+/// A 2-D real array as a matrix.
+pub fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
+    let (shape, data) = real_array(name, obj)?;
+    match shape[..] {
+        [r, c] if r > 0 && c > 0 => Ok(DMatrix::from_row_slice(r, c, &data)),
+        _ => Err(PyValueError::new_err(format!(
+            "{name}: expected a nonempty 2-D array, got shape {}",
+            shape_str(&shape)
+        ))),
+    }
+}
+
+/// A 1-D real array (a scalar counts as one entry).
+pub fn vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let (shape, data) = real_array(name, obj)?;
+    match shape[..] {
+        [] | [_] if !data.is_empty() => Ok(data),
+        _ => Err(PyValueError::new_err(format!(
+            "{name}: expected a nonempty 1-D array, got shape {}",
+            shape_str(&shape)
+        ))),
+    }
+}
+
+/// A real scalar.
+pub fn scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let (shape, data) = real_array(name, obj)?;
+    match shape[..] {
+        [] => Ok(data[0]),
+        _ => Err(PyValueError::new_err(format!(
+            "{name}: expected a scalar, got shape {}",
+            shape_str(&shape)
+        ))),
+    }
+}
+
+/// W as a scalar s (s·I) or a matrix.
+pub fn noise(obj: &Bound<'_, PyAny>) -> PyResult<Noise> {
+    let (shape, data) = real_array("W", obj)?;
+    match shape[..] {
+        [] => Ok(Noise::Scalar(data[0])),
+        [r, c] if r > 0 && c > 0 => Ok(Noise::Matrix(DMatrix::from_row_slice(r, c, &data))),
+        _ => Err(PyValueError::new_err(format!(
+            "W: expected a scalar (s for s*I) or a nonempty 2-D array, got shape {}",
+            shape_str(&shape)
+        ))),
+    }
+}
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}
+
+/// A matrix as a new float64 array.
+pub fn array2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyAny> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)])
+        .into_pyarray(py)
+        .into_any()
+}
+
+/// Complex numbers as a new complex128 array.
+pub fn complex1<'py>(py: Python<'py>, z: &[Complex<f64>]) -> Bound<'py, PyAny> {
+    Array1::from_iter(z.iter().map(|z| numpy::Complex64::new(z.re, z.im)))
+        .into_pyarray(py)
+        .into_any()
+}
+
+/// A serde JSON value as Python objects (null → None).
+pub fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Number(x) => match (x.as_i64(), x.as_f64()) {
+            (Some(i), _) if x.is_i64() || x.is_u64() => i.into_pyobject(py)?.into_any(),
+            (_, Some(f)) => f.into_pyobject(py)?.into_any(),
+            _ => py.None().into_bound(py),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Array(items) => {
+            PyList::new(py, items.iter().map(|x| json(py, x)).collect::<PyResult<Vec<_>>>()?)?.into_any()
+        }
+        Value::Object(map) => {
+            let d = PyDict::new(py);
+            for (k, x) in map {
+                d.set_item(k, json(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// (A, B) and the sample time of a call, from arrays or a discrete-time system object.
+pub struct System {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    /// `dt` of a system object (None for arrays or `dt = True`).
+    pub sample_time: Option<f64>,
+}
+
+/// Whether `obj` looks like a `control.StateSpace` (or an `ngdctl.Plant`): has A, B and dt.
+fn is_system(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(obj.hasattr("A")? && obj.hasattr("B")? && obj.hasattr("dt")?)
+}
+
+fn system(obj: &Bound<'_, PyAny>) -> PyResult<System> {
+    let dt = obj.getattr("dt")?;
+    if dt.is_none() {
+        return Err(PyValueError::new_err(
+            "sys: dt is None (timebase unspecified): give a discrete-time system (dt > 0 or dt = True)",
+        ));
+    }
+    let sample_time = if let Ok(flag) = dt.extract::<bool>() {
+        if !flag {
+            return Err(continuous());
+        }
+        None
+    } else {
+        let ts = scalar("sys.dt", &dt)?;
+        if ts <= 0.0 {
+            return Err(continuous());
+        }
+        Some(ts)
+    };
+    Ok(System {
+        a: matrix("sys.A", &obj.getattr("A")?)?,
+        b: matrix("sys.B", &obj.getattr("B")?)?,
+        sample_time,
+    })
+}
+
+fn continuous() -> PyErr {
+    PyValueError::new_err(
+        "sys: a continuous-time system (dt = 0); ngdctl designs for discrete time: discretise first, e.g. sys.sample(Ts) or control.c2d(sys, Ts)",
+    )
+}
+
+/// Splits a call's positional arguments into the system and the data arguments `names`
+/// (in order), merging those given by keyword (`keywords[i]` for `names[i]`). Either
+/// `f(A, B, names...)` or `f(sys, names...)`. Returns the system and, per name, its value.
+pub fn unpack<'py>(
+    func: &str,
+    args: &Bound<'py, PyTuple>,
+    names: &[&str],
+    keywords: Vec<Option<Bound<'py, PyAny>>>,
+) -> PyResult<(System, Vec<Option<Bound<'py, PyAny>>>)> {
+    let first = args
+        .get_item(0)
+        .map_err(|_| PyTypeError::new_err(format!("{func}() missing required argument: 'A' (or a StateSpace)")))?;
+    let (sys, skip) = if is_system(&first)? {
+        (system(&first)?, 1)
+    } else {
+        let b = args
+            .get_item(1)
+            .map_err(|_| PyTypeError::new_err(format!("{func}() missing required argument: 'B'")))?;
+        (
+            System {
+                a: matrix("A", &first)?,
+                b: matrix("B", &b)?,
+                sample_time: None,
+            },
+            2,
+        )
+    };
+    let rest: Vec<_> = args.iter().skip(skip).collect();
+    if rest.len() > names.len() {
+        return Err(PyTypeError::new_err(format!(
+            "{func}() takes at most {} positional arguments after (A, B) or sys ({}), {} given",
+            names.len(),
+            names.join(", "),
+            rest.len()
+        )));
+    }
+    let mut values = keywords;
+    for (i, v) in rest.into_iter().enumerate() {
+        if values[i].is_some() {
+            return Err(PyTypeError::new_err(format!(
+                "{func}() got multiple values for argument '{}'",
+                names[i]
+            )));
+        }
+        values[i] = Some(v);
+    }
+    Ok((sys, values))
+}
+
+/// A required argument from [`unpack`].
+pub fn required<'a, 'py>(func: &str, name: &str, v: &'a Option<Bound<'py, PyAny>>) -> PyResult<&'a Bound<'py, PyAny>> {
+    v.as_ref()
+        .ok_or_else(|| PyTypeError::new_err(format!("{func}() missing required argument: '{name}'")))
+}

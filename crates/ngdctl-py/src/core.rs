@@ -1,0 +1,210 @@
+//! Every call into the `ngdctl` library, in one file (the seam to adapt when the library's
+//! API changes). The rest of the binding sees only the types defined or re-exported here:
+//! plants are built and validated by `plant::validate` exactly as from a plant file, designs
+//! come from `ngd::design` / `ngd::certify_gain` / `ngd::sweep::run_grid`, LQR from
+//! `riccati::dare`. Sign convention of every gain here: u = K x (the library's).
+
+use nalgebra::{Complex, DMatrix};
+use ngdctl::ngd::{self, NgdParams};
+use ngdctl::plant::{self, MatrixOrScalar, PlantSpec};
+use ngdctl::riccati;
+
+pub use ngdctl::plant::Plant;
+pub use ngdctl::Error;
+
+/// The library's result type.
+pub type Result<T> = ngdctl::Result<T>;
+
+/// Largest accepted |entry| of an input matrix (the plant file's limit).
+pub const MAX_ABS: f64 = plant::MAX_ABS;
+
+/// The paper's λ (the library's default).
+pub const DEFAULT_LAMBDA: f64 = ngd::DEFAULT_LAMBDA;
+
+/// The origin named in error messages for a plant given as arrays.
+pub const ARRAY_ORIGIN: &str = "<arrays>";
+
+/// Noise covariance W: a matrix, or a scalar s meaning s·I.
+pub enum Noise {
+    Matrix(DMatrix<f64>),
+    Scalar(f64),
+}
+
+fn rows(x: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    x.row_iter().map(|r| r.iter().copied().collect()).collect()
+}
+
+/// A discrete-time plant from arrays, through the library's plant-file validation (shapes,
+/// W = Wᵀ ≻ 0, stabilizability of (A, B)). `sample_time` defaults to 1 s (it does not enter
+/// a design).
+pub fn plant_from_arrays(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &Noise, sample_time: Option<f64>) -> Result<Plant> {
+    let spec = PlantSpec {
+        name: Some("python".into()),
+        sample_time: Some(sample_time.unwrap_or(1.0)),
+        a: Some(rows(a)),
+        b: Some(rows(b)),
+        w: Some(match w {
+            Noise::Matrix(m) => MatrixOrScalar::Matrix(rows(m)),
+            Noise::Scalar(s) => MatrixOrScalar::Scalar(*s),
+        }),
+        ..Default::default()
+    };
+    plant::validate(spec, ARRAY_ORIGIN)
+}
+
+/// A plant file, read and validated (a continuous-time file is discretised by ZOH).
+pub fn load_plant(path: &std::path::Path) -> Result<Plant> {
+    plant::load(Some(path))
+}
+
+/// The bundled QUBE-Servo 2 plant.
+pub fn bundled_plant() -> Result<Plant> {
+    plant::load(None)
+}
+
+/// `"full"` or `"reduced"` (the CLI's `--formulation`).
+fn formulation(name: &str) -> Result<ngd::Formulation> {
+    match name {
+        "full" => Ok(ngd::Formulation::Full),
+        "reduced" => Ok(ngd::Formulation::Reduced),
+        other => Err(Error::Usage(format!(
+            "formulation: expected \"full\" or \"reduced\", got {other:?}"
+        ))),
+    }
+}
+
+/// One check of the certificate.
+pub struct Check {
+    pub name: String,
+    pub value: f64,
+    pub limit: f64,
+    pub relation: String,
+    pub passed: bool,
+}
+
+/// A certified NGD design (from `design` or `certify`), u = K x.
+pub struct Design {
+    pub alpha: f64,
+    pub lambda: f64,
+    pub formulation: String,
+    pub k: DMatrix<f64>,
+    /// Eigenvalues of A + BK, by descending modulus.
+    pub poles: Vec<Complex<f64>>,
+    pub y: DMatrix<f64>,
+    pub f: DMatrix<f64>,
+    pub sigma: DMatrix<f64>,
+    pub m: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    /// Σ∞ = (A+BK) Σ∞ (A+BK)ᵀ + W.
+    pub sigma_inf: DMatrix<f64>,
+    pub passed: bool,
+    pub checks: Vec<Check>,
+    /// The whole certificate as the library serialises it (summary.json's "certificate").
+    pub certificate_json: serde_json::Value,
+    /// Every solver attempt as the library serialises it (summary.json's "solver.attempts").
+    pub attempts_json: serde_json::Value,
+}
+
+fn from_library(d: ngd::NgdDesign) -> Design {
+    let checks = d
+        .certificate
+        .checks
+        .iter()
+        .map(|c| Check {
+            name: c.name.to_string(),
+            value: c.value,
+            limit: c.limit,
+            relation: c.relation.to_string(),
+            passed: c.passed,
+        })
+        .collect();
+    Design {
+        alpha: d.params.alpha,
+        lambda: d.params.lambda,
+        formulation: match d.formulation {
+            ngd::Formulation::Full => "full",
+            ngd::Formulation::Reduced => "reduced",
+        }
+        .to_string(),
+        passed: d.certificate.passed,
+        checks,
+        certificate_json: serde_json::to_value(&d.certificate).unwrap_or_default(),
+        attempts_json: serde_json::to_value(&d.attempts).unwrap_or_default(),
+        k: d.k,
+        poles: d.eigenvalues,
+        y: d.y,
+        f: d.f,
+        sigma: d.sigma,
+        m: d.m,
+        p: d.p,
+        sigma_inf: d.stationary_covariance,
+    }
+}
+
+/// Theorem 1 for `plant` at (α, λ), solved and certified (`ngd::design`, default options).
+pub fn design(plant: &Plant, alpha: f64, lambda: f64, form: &str) -> Result<Design> {
+    let params = NgdParams::new(alpha, lambda)?;
+    let opts = ngd::DesignOptions {
+        formulation: formulation(form)?,
+        ..Default::default()
+    };
+    ngd::design(plant, params, &opts).map(from_library)
+}
+
+/// Whether the given gain K (u = K x) is NGD-representable at (α, λ) (`ngd::certify_gain`).
+pub fn certify(plant: &Plant, k: &DMatrix<f64>, alpha: f64, lambda: f64) -> Result<Design> {
+    let params = NgdParams::new(alpha, lambda)?;
+    ngd::certify_gain(plant, k, params, &ngd::DesignOptions::default()).map(from_library)
+}
+
+/// One point of a sweep.
+pub struct SweepPoint {
+    pub alpha: f64,
+    /// "certified", "infeasible" or "failed" (the library's `Point::status`).
+    pub status: &'static str,
+    pub outcome: Result<Design>,
+    /// Wall time of the design, seconds.
+    pub time: f64,
+}
+
+/// Designs for every α in parallel, one Clarabel thread each (`ngd::sweep::run_grid`).
+pub fn sweep(plant: &Plant, alphas: &[f64], lambda: f64, form: &str) -> Result<Vec<SweepPoint>> {
+    let form = formulation(form)?;
+    NgdParams::new(1.0, lambda)?;
+    let bar = indicatif::ProgressBar::hidden();
+    Ok(ngd::sweep::run_grid(plant, alphas, lambda, form, &bar)
+        .into_iter()
+        .map(|p| SweepPoint {
+            alpha: p.alpha,
+            status: p.status(),
+            time: p.time,
+            outcome: p.outcome.map(from_library),
+        })
+        .collect())
+}
+
+/// The stabilizing DARE solution for stage cost xᵀQx + uᵀRu.
+pub struct Lqr {
+    /// u = K x.
+    pub k: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    /// Eigenvalues of A + BK.
+    pub poles: Vec<Complex<f64>>,
+}
+
+/// `riccati::dare` with `method` "doubling" or "plain" and the default options; the
+/// closed-loop eigenvalues by `linalg::eigenvalues`.
+pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, method: &str) -> Result<Lqr> {
+    let method: riccati::Method = method.parse()?;
+    let weights = riccati::LqrWeights {
+        q: q.clone(),
+        r: r.clone(),
+    };
+    let sol = riccati::dare(a, b, &weights, method, &riccati::DareOptions::default())?;
+    let poles = ngdctl::linalg::eigenvalues(&(a + b * &sol.k))?;
+    Ok(Lqr {
+        k: sol.k,
+        p: sol.p,
+        poles,
+    })
+}
