@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 /// `obj` as a real float64 array of any dimension; ValueError for complex, non-numeric or
-/// ragged input and for entries that are not finite or exceed the plant file's magnitude.
-fn real_array(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<f64>)> {
+/// ragged input and, for a matrix (`bounded`), for entries that are not finite or exceed the
+/// plant file's magnitude. Parameters (α, λ) are left to the library's own checks.
+fn real_array(name: &str, obj: &Bound<'_, PyAny>, bounded: bool) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let py = obj.py();
     let np = py.import("numpy")?;
     let arr = np
@@ -37,10 +38,10 @@ fn real_array(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<f
     if let Some((i, x)) = data
         .iter()
         .enumerate()
-        .find(|(_, x)| !x.is_finite() || x.abs() > core::MAX_ABS)
+        .find(|(_, x)| bounded && (!x.is_finite() || x.abs() > core::MAX_ABS))
     {
         return Err(PyValueError::new_err(format!(
-            "{name}: entry {} is {x} (entries must be finite, |x| <= {:e})",
+            "{name}: entry {} is {x:?} (entries must be finite, |x| <= {:e})",
             index(&shape, i),
             core::MAX_ABS
         )));
@@ -60,7 +61,7 @@ fn index(shape: &[usize], mut i: usize) -> String {
 
 /// A 2-D real array as a matrix.
 pub fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
-    let (shape, data) = real_array(name, obj)?;
+    let (shape, data) = real_array(name, obj, true)?;
     match shape[..] {
         [r, c] if r > 0 && c > 0 => Ok(DMatrix::from_row_slice(r, c, &data)),
         _ => Err(PyValueError::new_err(format!(
@@ -72,7 +73,7 @@ pub fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
 
 /// A 1-D real array (a scalar counts as one entry).
 pub fn vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let (shape, data) = real_array(name, obj)?;
+    let (shape, data) = real_array(name, obj, false)?;
     match shape[..] {
         [] | [_] if !data.is_empty() => Ok(data),
         _ => Err(PyValueError::new_err(format!(
@@ -84,7 +85,7 @@ pub fn vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 
 /// A real scalar.
 pub fn scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    let (shape, data) = real_array(name, obj)?;
+    let (shape, data) = real_array(name, obj, false)?;
     match shape[..] {
         [] => Ok(data[0]),
         _ => Err(PyValueError::new_err(format!(
@@ -96,7 +97,7 @@ pub fn scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
 
 /// W as a scalar s (s·I) or a matrix.
 pub fn noise(obj: &Bound<'_, PyAny>) -> PyResult<Noise> {
-    let (shape, data) = real_array("W", obj)?;
+    let (shape, data) = real_array("W", obj, true)?;
     match shape[..] {
         [] => Ok(Noise::Scalar(data[0])),
         [r, c] if r > 0 && c > 0 => Ok(Noise::Matrix(DMatrix::from_row_slice(r, c, &data))),

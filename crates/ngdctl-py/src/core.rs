@@ -208,3 +208,15 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
         poles,
     })
 }
+
+/// For the binding's tests: a library error of the kinds no binding input reaches
+/// ("numerical", "certificate", "output", "partial"); None for any other `kind`.
+pub fn test_error(kind: &str) -> Option<Error> {
+    Some(match kind {
+        "numerical" => Error::Numerical("test".into()),
+        "certificate" => Error::CertificateFailed("test".into()),
+        "output" => Error::output("out", "test"),
+        "partial" => Error::PartialFailure("test".into()),
+        _ => return None,
+    })
+}

@@ -649,11 +649,16 @@ fn load_plant(py: Python<'_>, path: Option<std::path::PathBuf>) -> PyResult<Plan
     })
 }
 
-/// Test hook: panics inside the guarded, GIL-released region, so the test suite can check
-/// that a panic surfaces as ``ngdctl.Error`` (exit code 101) and never as a crash.
+/// Test hook (not API): raises what the binding makes of a library error kind, or of a
+/// panic, through the same guarded, GIL-released path as every solve. `kind`: "panic",
+/// "numerical", "certificate", "output" or "partial" (the kinds no input reaches from the
+/// binding; tests/exit_codes.rs tests 1 and 7 at the library level for the same reason).
 #[pyfunction]
-fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
-    errors::run(py, || -> core::Result<()> { panic!("deliberate test panic") })
+fn _raise_for_test(py: Python<'_>, kind: &str) -> PyResult<()> {
+    let kind = kind.to_string();
+    errors::run(py, move || -> core::Result<()> {
+        Err(core::test_error(&kind).unwrap_or_else(|| panic!("deliberate test panic")))
+    })
 }
 
 /// ngdctl: certified natural gradient descent (NGD) control design and LQR, from Python.
@@ -670,7 +675,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(lqr, m)?)?;
     m.add_function(wrap_pyfunction!(load_plant, m)?)?;
-    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
     m.add_class::<Plant>()?;
     m.add_class::<SweepPoint>()?;
