@@ -18,7 +18,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[3]
 
 
 def cli_binary():
-    path = pathlib.Path(os.environ.get("NGDCTL_BIN", ROOT / "target" / "release" / "ngdctl"))
+    path = pathlib.Path(os.environ.get("NGDCTL_BIN", ROOT / "target" / "release" / "ngdctl")).resolve()
     if not path.is_file():
         pytest.fail(f"the ngdctl CLI binary {path} is missing (cargo build --release --bin ngdctl, or set NGDCTL_BIN)")
     return path

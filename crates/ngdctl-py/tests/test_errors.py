@@ -129,8 +129,10 @@ def test_kinds_no_input_reaches(kind, cls, code):
     # Exit codes 1 and 7 have no known trigger from input (tests/exit_codes.rs tests them at
     # the library level); 8 and 10 belong to the CLI's writing. The hook raises each through
     # the same guarded path as a solve; a panic becomes ngdctl.Error, never a crash.
+    # The hook is not in __all__: in the installed package it lives in the extension module.
+    hook = getattr(ngdctl, "ngdctl", ngdctl)._raise_for_test
     with pytest.raises(cls) as info:
-        ngdctl._raise_for_test(kind)
+        hook(kind)
     assert type(info.value) is cls and info.value.exit_code == code
 
 
