@@ -683,7 +683,16 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add(name, errors::class(py, name)?)?;
     }
     // The public names (maturin's package __init__ re-exports exactly these).
-    let public = ["design", "certify", "sweep", "lqr", "load_plant", "Design", "Plant", "SweepPoint"];
+    let public = [
+        "design",
+        "certify",
+        "sweep",
+        "lqr",
+        "load_plant",
+        "Design",
+        "Plant",
+        "SweepPoint",
+    ];
     m.add("__all__", public.iter().chain(errors::NAMES.iter()).collect::<Vec<_>>())?;
     Ok(())
 }
