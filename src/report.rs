@@ -90,6 +90,31 @@ impl TimeDomain {
     }
 }
 
+/// The discrete-time model x[k+1] = A x[k] + B u[k] + w[k], w ~ N(0, W), every result uses.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Model<'a> {
+    /// A (n×n).
+    #[serde(rename = "A", serialize_with = "rows")]
+    pub a: &'a DMatrix<f64>,
+    /// B (n×m).
+    #[serde(rename = "B", serialize_with = "rows")]
+    pub b: &'a DMatrix<f64>,
+    /// W (n×n), the per-step noise covariance.
+    #[serde(rename = "W", serialize_with = "rows")]
+    pub w: &'a DMatrix<f64>,
+}
+
+impl<'a> Model<'a> {
+    /// The discrete model of `plant`.
+    pub fn of(plant: &'a Plant) -> Self {
+        Model {
+            a: &plant.a,
+            b: &plant.b,
+            w: &plant.w,
+        }
+    }
+}
+
 /// The continuous-time model of a `time = "continuous"` file and its discretisation.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiscretisationReport<'a> {
@@ -110,15 +135,9 @@ pub struct DiscretisationReport<'a> {
     /// The given noise intensity Wc (state unit² per second).
     #[serde(rename = "W_intensity", serialize_with = "rows")]
     pub w_intensity: &'a DMatrix<f64>,
-    /// The discrete A = e^(Ac Ts) every result uses.
-    #[serde(rename = "A", serialize_with = "rows")]
-    pub a: &'a DMatrix<f64>,
-    /// The discrete B.
-    #[serde(rename = "B", serialize_with = "rows")]
-    pub b: &'a DMatrix<f64>,
-    /// The discrete per-step noise covariance W.
-    #[serde(rename = "W", serialize_with = "rows")]
-    pub w: &'a DMatrix<f64>,
+    /// The discrete A = e^(Ac Ts), B and W every result uses.
+    #[serde(flatten)]
+    pub discrete: Model<'a>,
 }
 
 /// The plant block of every document.
@@ -169,9 +188,7 @@ impl<'a> PlantReport<'a> {
                 a_continuous: &d.ac,
                 b_continuous: &d.bc,
                 w_intensity: &d.wc,
-                a: &plant.a,
-                b: &plant.b,
-                w: &plant.w,
+                discrete: Model::of(plant),
             });
         PlantReport {
             name: &plant.name,
@@ -271,15 +288,9 @@ pub struct PlantCheckReport<'a> {
     pub valid: bool,
     /// The plant.
     pub plant: PlantReport<'a>,
-    /// The discrete A.
-    #[serde(rename = "A", serialize_with = "rows")]
-    pub a: &'a DMatrix<f64>,
-    /// The discrete B.
-    #[serde(rename = "B", serialize_with = "rows")]
-    pub b: &'a DMatrix<f64>,
-    /// The per-step noise covariance W.
-    #[serde(rename = "W", serialize_with = "rows")]
-    pub w: &'a DMatrix<f64>,
+    /// The discrete A, B and W.
+    #[serde(flatten)]
+    pub model: Model<'a>,
     /// Open-loop modes.
     pub open_loop: OpenLoopReport,
     /// Controllability of (A, B).
@@ -308,9 +319,7 @@ impl<'a> PlantCheckReport<'a> {
             envelope: Envelope::new("plant check"),
             valid: true,
             plant: PlantReport::new(plant),
-            a: &plant.a,
-            b: &plant.b,
-            w: &plant.w,
+            model: Model::of(plant),
             open_loop: OpenLoopReport {
                 eigenvalues,
                 spectral_radius: r.spectral_radius(),

@@ -35,6 +35,7 @@ if [[ ${1:-} == --diff ]]; then
 fi
 
 bin=$(realpath "$1") dest=$2
+root=$(cd "$(dirname "$0")/.." && pwd)
 rm -rf "$dest" && mkdir -p "$dest"
 cd "$dest"
 run() { # name, args…: stdout, stderr and exit code of one command
@@ -53,3 +54,4 @@ run certify certify --gain out/qube_servo2/ngd-alpha-0.018/gain.csv --alpha 0.01
 run plant-check plant check
 run plant-check-json plant check --format json
 run plant-new plant new tmpl --states 3 --inputs 2
+run plant-check-continuous plant check "$root/plants/qube_servo2_continuous.toml" --format json

@@ -1,0 +1,117 @@
+//! The module graph points one way (docs/architecture.md): every `crate::X` path in a
+//! source file names a module of the same or a lower layer, `export` calls no mathematics,
+//! and no command module of `cli` names another command module. Read from the source text
+//! (test modules excluded), so a new backwards edge fails here with the file and the path.
+
+use std::path::Path;
+
+/// Layers from the bottom: a module may name modules of its own layer or below.
+const LAYERS: &[&[&str]] = &[
+    &["error", "format", "grid", "linalg"],
+    &["c2d", "plant", "controllability"],
+    &["ngd", "riccati", "weights", "lqr"],
+    &["sim", "metrics"],
+    &["report"],
+    &["export"],
+    &["cli"],
+];
+
+/// What `export` may name: it formats reports and values and knows no mathematics.
+const EXPORT_MAY_NAME: &[&str] = &["error", "format", "report", "export", "plant"];
+
+/// The command modules of `cli`, which name only the shared ones (mod, options, outputs…).
+const COMMANDS: &[&str] = &["certify", "compare", "completions", "design", "lqr", "plant", "sweep"];
+
+fn layer(module: &str) -> Option<usize> {
+    LAYERS.iter().position(|l| l.contains(&module))
+}
+
+/// The source text without `#[cfg(test)]` modules (they may use anything).
+fn non_test_source(text: &str) -> String {
+    match text.find("#[cfg(test)]\nmod tests") {
+        Some(i) => text[..i].to_string(),
+        None => text.to_string(),
+    }
+}
+
+/// `(top-level module of the file, cli command of the file if any)` for a path under src/.
+fn owner(rel: &Path) -> (String, Option<String>) {
+    let parts: Vec<String> = rel
+        .iter()
+        .map(|p| p.to_string_lossy().trim_end_matches(".rs").to_string())
+        .collect();
+    let top = parts[0].clone();
+    let command = (top == "cli" && parts.len() > 1).then(|| parts[1].clone());
+    (top, command)
+}
+
+/// Every module named as `crate::X` (and `super::X` inside cli) in `text`.
+fn named(text: &str, prefix: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(i) = rest.find(prefix) {
+        rest = &rest[i + prefix.len()..];
+        let ident = |s: &str| -> String { s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect() };
+        if let Some(group) = rest.strip_prefix('{') {
+            // `crate::{a::b, c}`: the first segment of each item (nested groups are rare).
+            let inner = &group[..group.find('}').unwrap_or(group.len())];
+            out.extend(inner.split(',').map(|item| ident(item.trim())).filter(|n| !n.is_empty()));
+        } else {
+            let name = ident(rest);
+            if !name.is_empty() {
+                out.push(name);
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn modules_name_only_their_own_layer_or_lower_ones() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut violations = Vec::new();
+    for file in &files {
+        let rel = file.strip_prefix(&src).unwrap();
+        let (top, command) = owner(rel);
+        if ["lib", "main"].contains(&top.as_str()) {
+            continue;
+        }
+        let own = layer(&top).unwrap_or_else(|| panic!("src/{}: module {top} has no layer in LAYERS", rel.display()));
+        let text = non_test_source(&std::fs::read_to_string(file).unwrap());
+        for m in named(&text, "crate::") {
+            match layer(&m) {
+                Some(l) if l > own => violations.push(format!("src/{}: names crate::{m} (a higher layer)", rel.display())),
+                None if m != "Error" && m != "Result" => {
+                    violations.push(format!("src/{}: names crate::{m}, which has no layer", rel.display()))
+                }
+                _ => {}
+            }
+            if top == "export" && !EXPORT_MAY_NAME.contains(&m.as_str()) && m != "Error" && m != "Result" {
+                violations.push(format!("src/{}: export names crate::{m} (mathematics)", rel.display()));
+            }
+        }
+        if let Some(cmd) = command {
+            for m in named(&text, "super::") {
+                if COMMANDS.contains(&m.as_str()) && m != cmd {
+                    violations.push(format!("src/{}: command {cmd} names command {m}", rel.display()));
+                }
+            }
+        }
+    }
+    assert!(violations.is_empty(), "{}", violations.join("\n"));
+}
