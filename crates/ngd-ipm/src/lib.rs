@@ -1,0 +1,79 @@
+//! A primal-dual interior-point solver for the conic programs of natural gradient descent
+//! control (Theorem 1 of the paper), exploiting their structure: the equality
+//! A Y + B F = Y − 2αΣ is eliminated once (an orthonormal basis of its solutions), each
+//! PSD cone is scaled as V·X·V with O(d³) products, and the Newton system is the small
+//! dense Schur complement in the remaining variables (see README.md).
+//!
+//! [`sdp`] is the general block-diagonal SDP solver; [`theorem1`] poses Theorem 1 on it;
+//! [`solve`] does both and returns Y, F, Σ, M in the plant's units.
+
+pub mod sdp;
+pub mod theorem1;
+
+pub use sdp::{Iteration, Settings, Status};
+pub use theorem1::{Formulation, Point, Problem};
+
+/// The result of [`solve`].
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub status: Status,
+    /// The last iterate (Y, F, Σ and, for [`Formulation::Full`], M; original units), for every
+    /// status that ran at least one iteration except the infeasibility ones. Only
+    /// [`Status::Solved`] promises the tolerances; every point still needs the caller's
+    /// certificate.
+    pub point: Option<Point>,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Relative primal residual ‖s − 𝒜x − C‖/max(1, …) of the scaled program.
+    pub primal_residual: f64,
+    /// Relative dual residual.
+    pub dual_residual: f64,
+    /// Absolute duality gap of the scaled program.
+    pub gap: f64,
+    /// Why the problem or settings were rejected, or what failed numerically.
+    pub message: Option<String>,
+    /// Wall time of setup (null-space basis, data scaling), seconds.
+    pub setup_time: f64,
+    /// Wall time of the iterations, seconds.
+    pub solve_time: f64,
+}
+
+/// Solves Theorem 1 for `problem` (zero objective: a feasibility problem, as in the paper).
+pub fn solve(problem: &Problem, settings: &Settings) -> Solution {
+    solve_with_progress(problem, settings, &mut |_| {})
+}
+
+/// [`solve`], calling `progress` once per iteration (iteration number, residuals, gap).
+pub fn solve_with_progress(problem: &Problem, settings: &Settings, progress: &mut dyn FnMut(&Iteration)) -> Solution {
+    let rejected = |msg: String| Solution {
+        status: Status::InvalidInput,
+        point: None,
+        iterations: 0,
+        primal_residual: f64::NAN,
+        dual_residual: f64::NAN,
+        gap: f64::NAN,
+        message: Some(msg),
+        setup_time: 0.0,
+        solve_time: 0.0,
+    };
+    if let Err(e) = problem.validate().and_then(|_| settings.validate()) {
+        return rejected(e);
+    }
+    let t0 = std::time::Instant::now();
+    let lifted = theorem1::Lifted::new(problem);
+    let setup_time = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
+    let sol = sdp::solve(&lifted.sdp, settings, progress);
+    let has_point = !sol.x.is_empty() && !matches!(sol.status, Status::PrimalInfeasible | Status::DualInfeasible);
+    Solution {
+        status: sol.status,
+        point: has_point.then(|| lifted.point(&sol.x)),
+        iterations: sol.iterations,
+        primal_residual: sol.primal_residual,
+        dual_residual: sol.dual_residual,
+        gap: sol.gap,
+        message: sol.message,
+        setup_time,
+        solve_time: t1.elapsed().as_secs_f64(),
+    }
+}

@@ -1,0 +1,831 @@
+//! A block-diagonal semidefinite program in LMI form and its primal-dual interior-point
+//! solver.
+//!
+//! ```text
+//! minimise cᵀx  subject to  S_j(x) = C_j + 𝒜_j(x) ⪰ 0,  j = 1…J,
+//! 𝒜_j(x) = L_j(N x_lift) + Σ_{extra k} x_k E_jk,
+//! ```
+//!
+//! where x = [x_lift, x_extra], N (q × p_lift) is a dense lifting (for Theorem 1: an
+//! orthonormal basis of the solutions of its equality constraints), L_j: ℝ^q → 𝕊^{d_j} a
+//! structured linear map given by its action and adjoint ([`LinearMap`], O(n³) each), and
+//! E_jk sparse symmetric matrices ([`SparseTerm`]). Equality constraints are not part of
+//! the form: they are eliminated by N before the solve.
+//!
+//! The solver is the homogeneous self-dual embedding of CVXOPT's `conelp` (Vandenberghe,
+//! "The CVXOPT linear and quadratic cone program solvers", 2010) with G = −𝒜, h = C:
+//!
+//! ```text
+//! [0]   [ 0    −𝒜*  c] [x]
+//! [s] = [ 𝒜     0   C] [z]      s, z ⪰ 0, τ, κ ≥ 0,
+//! [κ]   [−cᵀ  −⟨C,·⟩ 0] [τ]
+//! ```
+//!
+//! Nesterov–Todd scaling per block (R with Rᵀ z R = R⁻¹ s R⁻ᵀ = Λ diagonal, from two
+//! Cholesky factors and one SVD), Mehrotra predictor–corrector, and a Newton system reduced
+//! to the p × p Schur complement H_kl = Σ_j ⟨A_jk, V_j A_jl V_j⟩, V_j = (R Rᵀ)⁻¹, which is
+//! formed as Nᵀ [L*(V L(N e_k) V)]_k — each scaling is applied as two d×d products, never
+//! as a Kronecker product — and factored by a dense Cholesky.
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef, Side};
+
+/// A linear map ℝ^q → symmetric d×d matrices, given by its action and its adjoint.
+pub trait LinearMap: Sync + Send {
+    /// Order d of the image matrices.
+    fn dim(&self) -> usize;
+    /// Length q of the argument.
+    fn len_in(&self) -> usize;
+    /// L(u), a symmetric d×d matrix.
+    fn apply(&self, u: &[f64]) -> Mat<f64>;
+    /// out += L*(t) for a symmetric d×d matrix t (⟨L*(t), u⟩ = ⟨t, L(u)⟩, Frobenius).
+    fn adjoint_add(&self, t: MatRef<'_, f64>, out: &mut [f64]);
+}
+
+/// x_var · E with E symmetric, listed entry by entry (both triangles: (r, c, v) and (c, r, v)).
+#[derive(Debug, Clone)]
+pub struct SparseTerm {
+    /// Index into x; must be an extra (non-lifted) variable.
+    pub var: usize,
+    pub entries: Vec<(usize, usize, f64)>,
+}
+
+/// One LMI block S_j(x) = C_j + L_j(N x_lift) + Σ x_k E_jk ⪰ 0.
+pub struct Block {
+    /// C_j (d×d, symmetric).
+    pub constant: Mat<f64>,
+    /// L_j; None when the block does not depend on the lifted variables.
+    pub map: Option<Box<dyn LinearMap>>,
+    pub sparse: Vec<SparseTerm>,
+}
+
+impl Block {
+    pub fn dim(&self) -> usize {
+        self.constant.nrows()
+    }
+}
+
+/// The conic program (see the module documentation).
+pub struct Sdp {
+    /// N, q × p_lift (may have p_lift = 0 columns).
+    pub lift: Mat<f64>,
+    /// Number of extra variables (after the lifted ones).
+    pub n_extra: usize,
+    /// Objective c (length p_lift + n_extra); all zeros for a feasibility problem.
+    pub c: Vec<f64>,
+    pub blocks: Vec<Block>,
+}
+
+/// Why the solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Primal and dual residuals and the gap are within the tolerances.
+    Solved,
+    /// A certificate of primal infeasibility was found (z ⪰ 0, 𝒜*z ≈ 0, ⟨C, z⟩ < 0).
+    PrimalInfeasible,
+    /// A certificate of dual infeasibility was found (𝒜x ⪰ 0, cᵀx < 0).
+    DualInfeasible,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// A factorisation failed or the step length collapsed.
+    NumericalError,
+    /// The problem data or the settings were rejected before any iteration.
+    InvalidInput,
+}
+
+/// Stopping rules and limits; [`Settings::default`] mirrors Clarabel's defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Iteration limit (Clarabel: 200).
+    pub max_iter: u32,
+    /// Absolute duality gap tolerance (Clarabel: 1e-8).
+    pub eps_abs: f64,
+    /// Relative duality gap tolerance (Clarabel: 1e-8).
+    pub eps_rel: f64,
+    /// Relative primal and dual residual tolerance (Clarabel's eps_feas: 1e-8).
+    pub eps_feas: f64,
+    /// Infeasibility certificate tolerance (Clarabel's eps_primal_inf / eps_dual_inf: 1e-8).
+    pub eps_infeas: f64,
+    /// Fraction of the distance to the cone boundary taken per step (0.99).
+    pub step_fraction: f64,
+    /// Static regularisation of the Schur complement, relative to its largest diagonal entry.
+    pub static_reg: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_iter: 200,
+            eps_abs: 1e-8,
+            eps_rel: 1e-8,
+            eps_feas: 1e-8,
+            eps_infeas: 1e-8,
+            step_fraction: 0.99,
+            static_reg: 1e-13,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every tolerance is finite and positive, 0 < step_fraction < 1, max_iter ≥ 1.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = [
+            ("eps_abs", self.eps_abs),
+            ("eps_rel", self.eps_rel),
+            ("eps_feas", self.eps_feas),
+            ("eps_infeas", self.eps_infeas),
+        ];
+        for (name, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name}: must be a finite number > 0, got {v}"));
+            }
+        }
+        if !(self.step_fraction > 0.0 && self.step_fraction < 1.0) {
+            return Err(format!("step_fraction: must be in (0, 1), got {}", self.step_fraction));
+        }
+        if !(self.static_reg.is_finite() && self.static_reg >= 0.0) {
+            return Err(format!(
+                "static_reg: must be a finite number >= 0, got {}",
+                self.static_reg
+            ));
+        }
+        if self.max_iter == 0 {
+            return Err("max_iter: must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// What one iteration reports to the progress callback (residuals are relative, as in the
+/// stopping rules).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iteration {
+    /// Iterations completed before this report (0: the starting point).
+    pub iteration: u32,
+    pub primal_residual: f64,
+    pub dual_residual: f64,
+    /// |cᵀx̄ + ⟨C, z̄⟩|, the absolute duality gap of the normalised iterate.
+    pub gap: f64,
+    /// μ = (⟨s, z⟩ + τκ)/(Σ d_j + 1).
+    pub mu: f64,
+    /// Step length of the previous iteration (0 at the start).
+    pub step: f64,
+}
+
+/// The solver's result: the last iterate normalised by τ (x̄ = x/τ, z̄ = z/τ), or for an
+/// infeasibility status the raw certificate direction.
+#[derive(Debug, Clone)]
+pub struct SdpSolution {
+    pub status: Status,
+    pub x: Vec<f64>,
+    /// Dual variables, one per block.
+    pub z: Vec<Mat<f64>>,
+    pub iterations: u32,
+    pub primal_residual: f64,
+    pub dual_residual: f64,
+    pub gap: f64,
+    /// Why the input was rejected, for [`Status::InvalidInput`] and [`Status::NumericalError`].
+    pub message: Option<String>,
+}
+
+// ---------- small dense helpers ----------
+
+fn inner(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            s += a[(i, j)] * b[(i, j)];
+        }
+    }
+    s
+}
+
+fn fro(a: MatRef<'_, f64>) -> f64 {
+    inner(a, a).sqrt()
+}
+
+/// Frobenius norm.
+pub fn fro_norm(a: &Mat<f64>) -> f64 {
+    fro(a.as_ref())
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// (X + Xᵀ)/2.
+pub fn sym(x: MatRef<'_, f64>) -> Mat<f64> {
+    Mat::from_fn(x.nrows(), x.ncols(), |i, j| 0.5 * (x[(i, j)] + x[(j, i)]))
+}
+
+/// a · b · aᵀ for symmetric b, symmetrised.
+fn congruence(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let t = a * b;
+    sym((&t * a.transpose()).as_ref())
+}
+
+fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
+    let llt = x.llt(Side::Lower).ok()?;
+    let l = llt.L();
+    Some(Mat::from_fn(
+        x.nrows(),
+        x.ncols(),
+        |i, j| if i >= j { l[(i, j)] } else { 0.0 },
+    ))
+}
+
+fn min_eig(x: MatRef<'_, f64>) -> Option<f64> {
+    let ev = x.self_adjoint_eigenvalues(Side::Lower).ok()?;
+    ev.into_iter().reduce(f64::min)
+}
+
+// ---------- operators of the program ----------
+
+impl Sdp {
+    pub fn n_lift(&self) -> usize {
+        self.lift.ncols()
+    }
+    pub fn n_vars(&self) -> usize {
+        self.n_lift() + self.n_extra
+    }
+
+    /// Shapes, finiteness and index ranges.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.c.len() != self.n_vars() {
+            return Err(format!("c has length {}, expected {}", self.c.len(), self.n_vars()));
+        }
+        if self.blocks.is_empty() {
+            return Err("no LMI blocks".into());
+        }
+        for (j, b) in self.blocks.iter().enumerate() {
+            let d = b.dim();
+            if b.constant.ncols() != d {
+                return Err(format!("block {j}: constant is not square"));
+            }
+            if let Some(m) = &b.map {
+                if m.dim() != d || m.len_in() != self.lift.nrows() {
+                    return Err(format!("block {j}: map shape does not match"));
+                }
+            }
+            for t in &b.sparse {
+                if t.var < self.n_lift() || t.var >= self.n_vars() {
+                    return Err(format!(
+                        "block {j}: sparse term on variable {} outside the extra range",
+                        t.var
+                    ));
+                }
+                if t.entries.iter().any(|&(r, c, v)| r >= d || c >= d || !v.is_finite()) {
+                    return Err(format!("block {j}: sparse entry out of range or not finite"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn lifted(&self, x: &[f64]) -> Vec<f64> {
+        let q = self.lift.nrows();
+        let mut u = vec![0.0; q];
+        for (k, &xk) in x[..self.n_lift()].iter().enumerate() {
+            if xk != 0.0 {
+                for (ui, ni) in u.iter_mut().zip(self.lift.col_as_slice(k)) {
+                    *ui += xk * ni;
+                }
+            }
+        }
+        u
+    }
+
+    /// 𝒜_j(x) for every block (no constant).
+    pub fn apply(&self, x: &[f64]) -> Vec<Mat<f64>> {
+        let u = self.lifted(x);
+        self.blocks
+            .iter()
+            .map(|b| {
+                let d = b.dim();
+                let mut s = match &b.map {
+                    Some(m) => m.apply(&u),
+                    None => Mat::zeros(d, d),
+                };
+                for t in &b.sparse {
+                    for &(r, c, v) in &t.entries {
+                        s[(r, c)] += v * x[t.var];
+                    }
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// 𝒜*(z) = Σ_j 𝒜_j*(z_j).
+    pub fn adjoint(&self, z: &[Mat<f64>]) -> Vec<f64> {
+        let mut g = vec![0.0; self.lift.nrows()];
+        let mut out = vec![0.0; self.n_vars()];
+        for (b, zj) in self.blocks.iter().zip(z) {
+            if let Some(m) = &b.map {
+                m.adjoint_add(zj.as_ref(), &mut g);
+            }
+            for t in &b.sparse {
+                out[t.var] += t.entries.iter().map(|&(r, c, v)| v * zj[(r, c)]).sum::<f64>();
+            }
+        }
+        for (k, o) in out[..self.n_lift()].iter_mut().enumerate() {
+            *o += dot(self.lift.col_as_slice(k), &g);
+        }
+        out
+    }
+
+    /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p).
+    fn schur_add(&self, v: &[Mat<f64>], h: &mut Mat<f64>) {
+        let pl = self.n_lift();
+        let q = self.lift.nrows();
+        let mut g = Mat::<f64>::zeros(q, pl);
+        for (b, vj) in self.blocks.iter().zip(v) {
+            if let Some(m) = &b.map {
+                for k in 0..pl {
+                    let ak = m.apply(self.lift.col_as_slice(k));
+                    let t = vj * &ak * vj;
+                    let t = sym(t.as_ref());
+                    let gk = g.col_as_slice_mut(k);
+                    m.adjoint_add(t.as_ref(), gk);
+                    for st in &b.sparse {
+                        let val: f64 = st.entries.iter().map(|&(r, c, w)| w * t[(c, r)]).sum();
+                        h[(k, st.var)] += val;
+                        h[(st.var, k)] += val;
+                    }
+                }
+            }
+            for (a, sa) in b.sparse.iter().enumerate() {
+                for sb in &b.sparse[a..] {
+                    let mut val = 0.0;
+                    for &(r, c, w) in &sa.entries {
+                        for &(r2, c2, w2) in &sb.entries {
+                            val += w * w2 * vj[(c, r2)] * vj[(c2, r)];
+                        }
+                    }
+                    h[(sa.var, sb.var)] += val;
+                    if sa.var != sb.var {
+                        h[(sb.var, sa.var)] += val;
+                    }
+                }
+            }
+        }
+        if pl > 0 {
+            let hl = self.lift.transpose() * &g;
+            for j in 0..pl {
+                for i in 0..pl {
+                    h[(i, j)] += 0.5 * (hl[(i, j)] + hl[(j, i)]);
+                }
+            }
+        }
+    }
+
+    fn schur(&self, v: &[Mat<f64>], reg: f64) -> Option<faer::linalg::solvers::Llt<f64>> {
+        let p = self.n_vars();
+        let mut h = Mat::<f64>::zeros(p, p);
+        self.schur_add(v, &mut h);
+        let dmax = (0..p)
+            .map(|i| h[(i, i)].abs())
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        for i in 0..p {
+            h[(i, i)] += reg * dmax;
+        }
+        for attempt in 0..4 {
+            if let Ok(llt) = h.llt(Side::Lower) {
+                return Some(llt);
+            }
+            let bump = dmax * 1e-12 * 100f64.powi(attempt);
+            for i in 0..p {
+                h[(i, i)] += bump;
+            }
+        }
+        None
+    }
+}
+
+fn solve_vec(llt: &faer::linalg::solvers::Llt<f64>, rhs: &[f64]) -> Vec<f64> {
+    let b = Mat::from_fn(rhs.len(), 1, |i, _| rhs[i]);
+    let x = llt.solve(&b);
+    (0..rhs.len()).map(|i| x[(i, 0)]).collect()
+}
+
+// ---------- Nesterov–Todd scaling ----------
+
+/// R with Rᵀ z R = R⁻¹ s R⁻ᵀ = diag(λ); G = R Rᵀ satisfies G z G = s.
+struct Scaling {
+    r: Mat<f64>,
+    /// R⁻ᵀ.
+    rit: Mat<f64>,
+    lam: Vec<f64>,
+    /// G = R Rᵀ.
+    g: Mat<f64>,
+    /// V = G⁻¹ = R⁻ᵀ R⁻¹.
+    v: Mat<f64>,
+}
+
+impl Scaling {
+    fn new(s: &Mat<f64>, z: &Mat<f64>) -> Option<Scaling> {
+        let l1 = lower_cholesky(s.as_ref())?;
+        let l2 = lower_cholesky(z.as_ref())?;
+        let m = l2.transpose() * &l1;
+        let svd = m.svd().ok()?;
+        let d = s.nrows();
+        let sv = svd.S().column_vector();
+        let lam: Vec<f64> = (0..d).map(|i| sv[i]).collect();
+        if lam.iter().any(|&l| !(l > 0.0 && l.is_finite())) {
+            return None;
+        }
+        let isq: Vec<f64> = lam.iter().map(|l| 1.0 / l.sqrt()).collect();
+        let (u, vv) = (svd.U(), svd.V());
+        let lv = &l1 * vv;
+        let lu = &l2 * u;
+        let r = Mat::from_fn(d, d, |i, j| lv[(i, j)] * isq[j]);
+        let rit = Mat::from_fn(d, d, |i, j| lu[(i, j)] * isq[j]);
+        let g = sym((&r * r.transpose()).as_ref());
+        let v = sym((&rit * rit.transpose()).as_ref());
+        Some(Scaling { r, rit, lam, g, v })
+    }
+    /// R⁻¹ Δs R⁻ᵀ.
+    fn scale_s(&self, ds: &Mat<f64>) -> Mat<f64> {
+        congruence(self.rit.transpose(), ds.as_ref())
+    }
+    /// Rᵀ Δz R.
+    fn scale_z(&self, dz: &Mat<f64>) -> Mat<f64> {
+        congruence(self.r.transpose(), dz.as_ref())
+    }
+    /// Largest α with Λ + α·x ⪰ 0 (∞ when x ⪰ 0).
+    fn max_step(&self, x: &Mat<f64>) -> Option<f64> {
+        let d = self.lam.len();
+        let isq: Vec<f64> = self.lam.iter().map(|l| 1.0 / l.sqrt()).collect();
+        let y = Mat::from_fn(d, d, |i, j| x[(i, j)] * isq[i] * isq[j]);
+        let e = min_eig(y.as_ref())?;
+        Some(if e < 0.0 { -1.0 / e } else { f64::INFINITY })
+    }
+}
+
+/// A search direction of the embedding.
+struct Dir {
+    x: Vec<f64>,
+    s: Vec<Mat<f64>>,
+    z: Vec<Mat<f64>>,
+    tau: f64,
+    kappa: f64,
+}
+
+/// The current iterate and its residuals.
+struct State {
+    x: Vec<f64>,
+    s: Vec<Mat<f64>>,
+    z: Vec<Mat<f64>>,
+    tau: f64,
+    kappa: f64,
+}
+
+struct Residuals {
+    /// r_x = −𝒜*(z) + cτ.
+    rx: Vec<f64>,
+    /// r_z = s − 𝒜(x) − Cτ.
+    rz: Vec<Mat<f64>>,
+    /// r_τ = κ + cᵀx + ⟨C, z⟩.
+    rtau: f64,
+    pres: f64,
+    dres: f64,
+    gap: f64,
+    /// ⟨C, z⟩ and 𝒜*(z) for the infeasibility test.
+    cz: f64,
+    az_norm: f64,
+    cx: f64,
+    ax_minus_s_norm: f64,
+}
+
+/// Solves the program from the standard starting point; `progress` is called once per
+/// iteration (and once for the starting point).
+pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration)) -> SdpSolution {
+    let fail = |status, msg: String| SdpSolution {
+        status,
+        x: vec![],
+        z: vec![],
+        iterations: 0,
+        primal_residual: f64::NAN,
+        dual_residual: f64::NAN,
+        gap: f64::NAN,
+        message: Some(msg),
+    };
+    if let Err(e) = settings.validate().and_then(|_| sdp.validate()) {
+        return fail(Status::InvalidInput, e);
+    }
+    let Some(mut st) = start(sdp, settings) else {
+        return fail(Status::NumericalError, "no starting point (singular 𝒜*𝒜)".into());
+    };
+    let nu: f64 = sdp.blocks.iter().map(|b| b.dim() as f64).sum::<f64>() + 1.0;
+    let c_norm = norm(&sdp.c);
+    let h_norm = sdp
+        .blocks
+        .iter()
+        .map(|b| fro(b.constant.as_ref()).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let mut step = 0.0;
+    let mut small_steps = 0;
+    for iter in 0..=settings.max_iter {
+        let res = residuals(sdp, &st, c_norm, h_norm);
+        let mu = (st
+            .s
+            .iter()
+            .zip(&st.z)
+            .map(|(s, z)| inner(s.as_ref(), z.as_ref()))
+            .sum::<f64>()
+            + st.tau * st.kappa)
+            / nu;
+        progress(&Iteration {
+            iteration: iter,
+            primal_residual: res.pres,
+            dual_residual: res.dres,
+            gap: res.gap,
+            mu,
+            step,
+        });
+        let finish = |status, st: &State| {
+            let (x, z) = match status {
+                Status::PrimalInfeasible | Status::DualInfeasible => (st.x.clone(), st.z.clone()),
+                _ => (
+                    st.x.iter().map(|v| v / st.tau).collect(),
+                    st.z.iter().map(|z| z * (1.0 / st.tau)).collect(),
+                ),
+            };
+            SdpSolution {
+                status,
+                x,
+                z,
+                iterations: iter,
+                primal_residual: res.pres,
+                dual_residual: res.dres,
+                gap: res.gap,
+                message: None,
+            }
+        };
+        let gap_rel = res.gap / (res.cx.abs().min(res.cz.abs()) / st.tau).max(1.0);
+        if res.pres <= settings.eps_feas
+            && res.dres <= settings.eps_feas
+            && (res.gap <= settings.eps_abs || gap_rel <= settings.eps_rel)
+        {
+            return finish(Status::Solved, &st);
+        }
+        if res.cz < 0.0 && res.az_norm <= settings.eps_infeas * -res.cz {
+            return finish(Status::PrimalInfeasible, &st);
+        }
+        if res.cx < 0.0 && res.ax_minus_s_norm <= settings.eps_infeas * -res.cx {
+            return finish(Status::DualInfeasible, &st);
+        }
+        if iter == settings.max_iter {
+            return finish(Status::MaxIterations, &st);
+        }
+        match iterate(sdp, settings, &mut st, &res, mu) {
+            Some(a) => step = a,
+            None => {
+                let mut out = finish(Status::NumericalError, &st);
+                out.message = Some("a scaling or Schur complement factorisation failed".into());
+                return out;
+            }
+        }
+        small_steps = if step < 1e-8 { small_steps + 1 } else { 0 };
+        if small_steps >= 5 {
+            let mut out = finish(Status::NumericalError, &st);
+            out.message = Some("the step length collapsed".into());
+            return out;
+        }
+    }
+    unreachable!("the loop returns at iter == max_iter")
+}
+
+fn residuals(sdp: &Sdp, st: &State, c_norm: f64, h_norm: f64) -> Residuals {
+    let ax = sdp.apply(&st.x);
+    let az = sdp.adjoint(&st.z);
+    let rx: Vec<f64> = az.iter().zip(&sdp.c).map(|(a, c)| -a + c * st.tau).collect();
+    let rz: Vec<Mat<f64>> = sdp
+        .blocks
+        .iter()
+        .zip(&st.s)
+        .zip(&ax)
+        .map(|((b, s), a)| s - a - &b.constant * st.tau)
+        .collect();
+    let cz: f64 = sdp
+        .blocks
+        .iter()
+        .zip(&st.z)
+        .map(|(b, z)| inner(b.constant.as_ref(), z.as_ref()))
+        .sum();
+    let cx = dot(&sdp.c, &st.x);
+    let rtau = st.kappa + cx + cz;
+    let sq = |v: &[Mat<f64>]| v.iter().map(|m| fro(m.as_ref()).powi(2)).sum::<f64>().sqrt();
+    let (xn, sn, zn) = (norm(&st.x) / st.tau, sq(&st.s) / st.tau, sq(&st.z) / st.tau);
+    let pres = sq(&rz) / st.tau / (1.0 + h_norm + xn + sn).max(1.0);
+    let dres = norm(&rx) / st.tau / (1.0 + c_norm + xn + zn).max(1.0);
+    let gap = (cx + cz).abs() / st.tau;
+    let ax_minus_s: Vec<Mat<f64>> = ax.iter().zip(&st.s).map(|(a, s)| a - s).collect();
+    Residuals {
+        rx,
+        rz,
+        rtau,
+        pres,
+        dres,
+        gap,
+        cz,
+        az_norm: norm(&az),
+        cx,
+        ax_minus_s_norm: sq(&ax_minus_s),
+    }
+}
+
+/// CVXOPT's starting point: x least squares for S(x) ≈ 0, z least norm with 𝒜*z = c, each
+/// shifted into the interior.
+fn start(sdp: &Sdp, settings: &Settings) -> Option<State> {
+    let eye: Vec<Mat<f64>> = sdp.blocks.iter().map(|b| Mat::identity(b.dim(), b.dim())).collect();
+    let llt = sdp.schur(&eye, settings.static_reg.max(1e-12))?;
+    let minus_c: Vec<Mat<f64>> = sdp.blocks.iter().map(|b| &b.constant * -1.0).collect();
+    let x = solve_vec(&llt, &sdp.adjoint(&minus_c));
+    let ax = sdp.apply(&x);
+    let mut s: Vec<Mat<f64>> = sdp.blocks.iter().zip(&ax).map(|(b, a)| &b.constant + a).collect();
+    let w = solve_vec(&llt, &sdp.c);
+    let mut z = sdp.apply(&w);
+    for v in [&mut s, &mut z] {
+        let mut shift = f64::NEG_INFINITY;
+        let mut nrm = 0.0f64;
+        for m in v.iter() {
+            shift = shift.max(-min_eig(m.as_ref())?);
+            nrm = nrm.max(fro(m.as_ref()));
+        }
+        let shift = if shift >= -1e-8 * nrm.max(1.0) {
+            1.0 + shift
+        } else {
+            0.0
+        };
+        for m in v.iter_mut() {
+            for i in 0..m.nrows() {
+                m[(i, i)] += shift;
+            }
+        }
+    }
+    Some(State {
+        x,
+        s,
+        z,
+        tau: 1.0,
+        kappa: 1.0,
+    })
+}
+
+/// One Mehrotra predictor–corrector iteration; returns the step length taken.
+fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: f64) -> Option<f64> {
+    let sc: Vec<Scaling> =
+        st.s.iter()
+            .zip(&st.z)
+            .map(|(s, z)| Scaling::new(s, z))
+            .collect::<Option<_>>()?;
+    let vs: Vec<Mat<f64>> = sc.iter().map(|w| w.v.clone()).collect();
+    let llt = sdp.schur(&vs, settings.static_reg)?;
+    // The τ column: H v = 𝒜*(V C V) + c, Δz_v = V(𝒜v − C)V.
+    let vcv: Vec<Mat<f64>> = sdp
+        .blocks
+        .iter()
+        .zip(&sc)
+        .map(|(b, w)| congruence(w.v.as_ref(), b.constant.as_ref()))
+        .collect();
+    let mut rhs_v = sdp.adjoint(&vcv);
+    for (r, c) in rhs_v.iter_mut().zip(&sdp.c) {
+        *r += c;
+    }
+    let v = solve_vec(&llt, &rhs_v);
+    let av = sdp.apply(&v);
+    let dz_v: Vec<Mat<f64>> = sdp
+        .blocks
+        .iter()
+        .zip(&sc)
+        .zip(&av)
+        .map(|((b, w), a)| congruence(w.v.as_ref(), (a - &b.constant).as_ref()))
+        .collect();
+    let c_dzv: f64 = sdp
+        .blocks
+        .iter()
+        .zip(&dz_v)
+        .map(|(b, d)| inner(b.constant.as_ref(), d.as_ref()))
+        .sum();
+    let denom = -st.kappa / st.tau - dot(&sdp.c, &v) + c_dzv;
+
+    let solve_dir = |eta: f64, ds: &[Mat<f64>], dtau: f64| -> Dir {
+        // δ = Λ ⊘ d_s, Q = R δ Rᵀ.
+        let q: Vec<Mat<f64>> = sc
+            .iter()
+            .zip(ds)
+            .map(|(w, d)| {
+                let n = w.lam.len();
+                let delta = Mat::from_fn(n, n, |i, j| 2.0 * d[(i, j)] / (w.lam[i] + w.lam[j]));
+                congruence(w.r.as_ref(), delta.as_ref())
+            })
+            .collect();
+        let t: Vec<Mat<f64>> = sc
+            .iter()
+            .zip(&q)
+            .zip(&res.rz)
+            .map(|((w, q), rz)| congruence(w.v.as_ref(), (rz * eta + q).as_ref()))
+            .collect();
+        let mut rhs = sdp.adjoint(&t);
+        for (r, rx) in rhs.iter_mut().zip(&res.rx) {
+            *r -= eta * rx;
+        }
+        let u = solve_vec(&llt, &rhs);
+        let au = sdp.apply(&u);
+        let dz_u: Vec<Mat<f64>> = sc
+            .iter()
+            .zip(&q)
+            .zip(&res.rz)
+            .zip(&au)
+            .map(|(((w, q), rz), a)| congruence(w.v.as_ref(), (rz * eta + q - a).as_ref()))
+            .collect();
+        let c_dzu: f64 = sdp
+            .blocks
+            .iter()
+            .zip(&dz_u)
+            .map(|(b, d)| inner(b.constant.as_ref(), d.as_ref()))
+            .sum();
+        let d_tau = (-eta * res.rtau - dot(&sdp.c, &u) - c_dzu - dtau / st.tau) / denom;
+        let x: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a - d_tau * b).collect();
+        let z: Vec<Mat<f64>> = dz_u.iter().zip(&dz_v).map(|(a, b)| a + b * d_tau).collect();
+        let s: Vec<Mat<f64>> = sc
+            .iter()
+            .zip(&q)
+            .zip(&z)
+            .map(|((w, q), dz)| q - congruence(w.g.as_ref(), dz.as_ref()))
+            .collect();
+        let d_kappa = (dtau - st.kappa * d_tau) / st.tau;
+        Dir {
+            x,
+            s,
+            z,
+            tau: d_tau,
+            kappa: d_kappa,
+        }
+    };
+    let max_step = |d: &Dir| -> Option<(f64, Vec<Mat<f64>>, Vec<Mat<f64>>)> {
+        let mut a = f64::INFINITY;
+        let ss: Vec<Mat<f64>> = sc.iter().zip(&d.s).map(|(w, x)| w.scale_s(x)).collect();
+        let zz: Vec<Mat<f64>> = sc.iter().zip(&d.z).map(|(w, x)| w.scale_z(x)).collect();
+        for (w, (x, y)) in sc.iter().zip(ss.iter().zip(&zz)) {
+            a = a.min(w.max_step(x)?).min(w.max_step(y)?);
+        }
+        if d.tau < 0.0 {
+            a = a.min(-st.tau / d.tau);
+        }
+        if d.kappa < 0.0 {
+            a = a.min(-st.kappa / d.kappa);
+        }
+        Some((a, ss, zz))
+    };
+    // Predictor.
+    let ds_aff: Vec<Mat<f64>> = sc
+        .iter()
+        .map(|w| {
+            let n = w.lam.len();
+            Mat::from_fn(n, n, |i, j| if i == j { -w.lam[i] * w.lam[i] } else { 0.0 })
+        })
+        .collect();
+    let aff = solve_dir(1.0, &ds_aff, -st.tau * st.kappa);
+    let (a_aff, ss, zz) = max_step(&aff)?;
+    let a_aff = a_aff.min(1.0);
+    let sigma = (1.0 - a_aff).powi(3).clamp(0.0, 1.0);
+    // Corrector: d_s = −Λ² + σμI − sym(Δs̃_a Δz̃_a).
+    let ds: Vec<Mat<f64>> = sc
+        .iter()
+        .zip(ss.iter().zip(&zz))
+        .map(|(w, (s, z))| {
+            let n = w.lam.len();
+            let p = s * z;
+            Mat::from_fn(n, n, |i, j| {
+                let base = if i == j { -w.lam[i] * w.lam[i] + sigma * mu } else { 0.0 };
+                base - 0.5 * (p[(i, j)] + p[(j, i)])
+            })
+        })
+        .collect();
+    let dir = solve_dir(1.0 - sigma, &ds, -st.tau * st.kappa + sigma * mu - aff.tau * aff.kappa);
+    let (a_max, _, _) = max_step(&dir)?;
+    let a = (settings.step_fraction * a_max).min(1.0);
+    if !a.is_finite() {
+        return None;
+    }
+    for (x, dx) in st.x.iter_mut().zip(&dir.x) {
+        *x += a * dx;
+    }
+    for (s, ds) in st.s.iter_mut().zip(&dir.s) {
+        *s = sym((&*s + ds * a).as_ref());
+    }
+    for (z, dz) in st.z.iter_mut().zip(&dir.z) {
+        *z = sym((&*z + dz * a).as_ref());
+    }
+    st.tau += a * dir.tau;
+    st.kappa += a * dir.kappa;
+    Some(a)
+}

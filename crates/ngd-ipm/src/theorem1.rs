@@ -1,0 +1,499 @@
+//! Theorem 1 of the paper as a [`crate::sdp::Sdp`], with its equality constraint eliminated.
+//!
+//! A Y + B F = Y − 2αΣ splits into a symmetric part, which defines
+//! Σ = sym((I − A) Y − B F)/(2α) = (Y − sym(H))/(2α), H = A Y + B F, and an antisymmetric
+//! part H − Hᵀ = 0: n(n−1)/2 homogeneous conditions on u = (svec Y, vec F) (svec: the upper
+//! triangle, off-diagonal entries scaled by √2, so that ‖u‖ = ‖(Y, F)‖_F). With a fixed
+//! gain, F − K Y = 0 adds m·n more. An orthonormal basis N of their solutions (column-pivoted
+//! QR of the constraint matrix, once) is the lifting of the SDP: u = N x_lift, so every
+//! iterate satisfies the equality exactly and the Schur complement has only dim N columns
+//! (n + m·n for a free gain) plus, in the full formulation, the n(n+1)/2 entries of M.
+//! Z = Y − 2αΣ = sym(H).
+
+use crate::sdp::{Block, LinearMap, Sdp, SparseTerm};
+use faer::Mat;
+use nalgebra::DMatrix;
+
+/// Which of ngdctl's two equivalent conic programs to pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// Y, Σ, M, F and the three 2n×2n LMIs of Theorem 1.
+    #[default]
+    Full,
+    /// Σ eliminated, M dropped: [[λY, Z], [Z, Y]] ⪰ 0 and Σ − W ⪰ 0 (M rebuilt afterwards by
+    /// the caller, e.g. `ngdctl::ngd::sdp::rebuild_m`).
+    Reduced,
+}
+
+/// A linear combination y·Y + σ·Σ + z·Z of Theorem 1's n×n matrices (as functions of u).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Lin {
+    pub y: f64,
+    pub sigma: f64,
+    pub z: f64,
+}
+
+const fn lin(y: f64, sigma: f64, z: f64) -> Lin {
+    Lin { y, sigma, z }
+}
+
+/// The map u = (svec Y, vec F) ↦ [[L11, L12], [L12, L22]] (or the single n×n L11), each
+/// part a [`Lin`]. Costs two n×n products each way.
+pub struct Theorem1Map {
+    n: usize,
+    m: usize,
+    a: Mat<f64>,
+    b: Mat<f64>,
+    alpha: f64,
+    /// [L11] or [L11, L12, L22].
+    parts: Vec<Lin>,
+}
+
+/// Position of Y_ab (a ≤ b) in svec order.
+fn tri_index(a: usize, b: usize) -> usize {
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    b * (b + 1) / 2 + a
+}
+
+impl Theorem1Map {
+    fn tri(&self) -> usize {
+        self.n * (self.n + 1) / 2
+    }
+    /// Y (n×n) and F (m×n) from u.
+    fn unpack(&self, u: &[f64]) -> (Mat<f64>, Mat<f64>) {
+        let (n, m) = (self.n, self.m);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        let y = Mat::from_fn(n, n, |i, j| {
+            let v = u[tri_index(i, j)];
+            if i == j {
+                v
+            } else {
+                v * r
+            }
+        });
+        let t = self.tri();
+        let f = Mat::from_fn(m, n, |i, j| u[t + j * m + i]);
+        (y, f)
+    }
+    /// Y, Σ, Z at u.
+    fn matrices(&self, u: &[f64]) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
+        let (y, f) = self.unpack(u);
+        let h = &self.a * &y + &self.b * &f;
+        let z = crate::sdp::sym(h.as_ref());
+        let sigma = (&y - &z) * (0.5 / self.alpha);
+        (y, f, sigma, z)
+    }
+    fn combine(&self, l: Lin, y: &Mat<f64>, s: &Mat<f64>, z: &Mat<f64>) -> Mat<f64> {
+        let n = self.n;
+        Mat::from_fn(n, n, |i, j| l.y * y[(i, j)] + l.sigma * s[(i, j)] + l.z * z[(i, j)])
+    }
+}
+
+impl LinearMap for Theorem1Map {
+    fn dim(&self) -> usize {
+        if self.parts.len() == 1 {
+            self.n
+        } else {
+            2 * self.n
+        }
+    }
+    fn len_in(&self) -> usize {
+        self.tri() + self.m * self.n
+    }
+    fn apply(&self, u: &[f64]) -> Mat<f64> {
+        let n = self.n;
+        let (y, _, s, z) = self.matrices(u);
+        let p11 = self.combine(self.parts[0], &y, &s, &z);
+        if self.parts.len() == 1 {
+            return p11;
+        }
+        let p12 = self.combine(self.parts[1], &y, &s, &z);
+        let p22 = self.combine(self.parts[2], &y, &s, &z);
+        Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+            (true, true) => p11[(i, j)],
+            (true, false) => p12[(i, j - n)],
+            (false, true) => p12[(j, i - n)],
+            (false, false) => p22[(i - n, j - n)],
+        })
+    }
+    fn adjoint_add(&self, t: faer::MatRef<'_, f64>, out: &mut [f64]) {
+        let n = self.n;
+        // X_Y, X_Σ, X_Z: the symmetric matrices paired with Y, Σ and Z.
+        let mut xs = [Mat::<f64>::zeros(n, n), Mat::zeros(n, n), Mat::zeros(n, n)];
+        let mut add = |l: Lin, w: f64, blk: &dyn Fn(usize, usize) -> f64| {
+            for (x, c) in xs.iter_mut().zip([l.y, l.sigma, l.z]) {
+                if c != 0.0 {
+                    for j in 0..n {
+                        for i in 0..n {
+                            x[(i, j)] += w * c * blk(i, j);
+                        }
+                    }
+                }
+            }
+        };
+        if self.parts.len() == 1 {
+            add(self.parts[0], 1.0, &|i, j| 0.5 * (t[(i, j)] + t[(j, i)]));
+        } else {
+            add(self.parts[0], 1.0, &|i, j| 0.5 * (t[(i, j)] + t[(j, i)]));
+            add(self.parts[1], 2.0, &|i, j| 0.5 * (t[(i, j + n)] + t[(j, i + n)]));
+            add(self.parts[2], 1.0, &|i, j| {
+                0.5 * (t[(i + n, j + n)] + t[(j + n, i + n)])
+            });
+        }
+        let [xy, xsig, xz] = xs;
+        // ⟨X_Σ, Σ⟩ + ⟨X_Z, Z⟩ = ⟨X_Σ/(2α), Y⟩ + ⟨Q, A Y + B F⟩ with Q = X_Z − X_Σ/(2α).
+        let k = 0.5 / self.alpha;
+        let q = &xz - &xsig * k;
+        let gy = &xy + &xsig * k + self.a.transpose() * &q;
+        let gf = self.b.transpose() * &q;
+        let r2 = std::f64::consts::SQRT_2;
+        for b in 0..n {
+            for a in 0..=b {
+                let v = if a == b {
+                    gy[(a, a)]
+                } else {
+                    (gy[(a, b)] + gy[(b, a)]) / r2
+                };
+                out[tri_index(a, b)] += v;
+            }
+        }
+        let tri = self.tri();
+        for j in 0..n {
+            for i in 0..self.m {
+                out[tri + j * self.m + i] += gf[(i, j)];
+            }
+        }
+    }
+}
+
+/// Theorem 1's data (original coordinates; the solver rescales internally).
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// n×n state matrix.
+    pub a: DMatrix<f64>,
+    /// n×m input matrix.
+    pub b: DMatrix<f64>,
+    /// n×n noise covariance W (symmetric positive definite).
+    pub w: DMatrix<f64>,
+    /// Step size α > 0.
+    pub alpha: f64,
+    /// Contraction rate 0 < λ < 1.
+    pub lambda: f64,
+    /// Some(K) (m×n): add F = K Y (the search for Y, Σ, M representing a given gain).
+    pub fixed_gain: Option<DMatrix<f64>>,
+    pub formulation: Formulation,
+}
+
+impl Problem {
+    /// Shapes, finiteness, α > 0, 0 < λ < 1, W symmetric with a positive diagonal.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.a.nrows();
+        if n == 0 || self.a.ncols() != n {
+            return Err(format!("A: must be square and non-empty, got {}x{}", n, self.a.ncols()));
+        }
+        if self.b.nrows() != n || self.b.ncols() == 0 {
+            return Err(format!(
+                "B: must be {n}xm with m >= 1, got {}x{}",
+                self.b.nrows(),
+                self.b.ncols()
+            ));
+        }
+        if self.w.shape() != (n, n) {
+            return Err(format!("W: must be {n}x{n}, got {}x{}", self.w.nrows(), self.w.ncols()));
+        }
+        if let Some(k) = &self.fixed_gain {
+            if k.shape() != (self.b.ncols(), n) {
+                return Err(format!(
+                    "K: must be {}x{n}, got {}x{}",
+                    self.b.ncols(),
+                    k.nrows(),
+                    k.ncols()
+                ));
+            }
+        }
+        let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
+        if !(finite(&self.a) && finite(&self.b) && finite(&self.w) && self.fixed_gain.as_ref().is_none_or(finite)) {
+            return Err("A, B, W and K must be finite".into());
+        }
+        if (0..n).any(|i| self.w[(i, i)] <= 0.0) || (&self.w - self.w.transpose()).amax() > 1e-12 * self.w.amax() {
+            return Err("W: must be symmetric with a positive diagonal".into());
+        }
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(format!("alpha: must be a finite number > 0, got {}", self.alpha));
+        }
+        if !(self.lambda > 0.0 && self.lambda < 1.0) {
+            return Err(format!("lambda: must be in (0, 1), got {}", self.lambda));
+        }
+        Ok(())
+    }
+}
+
+fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Orthonormal basis (q × dim) of {u : E u = 0}, from a column-pivoted QR of Eᵀ (q × r):
+/// Eᵀ P = Q R, rank = #|R_ii| > 1e-10·|R_00|, the null space is Q[:, rank..].
+pub fn null_space(et: &Mat<f64>) -> Mat<f64> {
+    let (q, r) = (et.nrows(), et.ncols());
+    if r == 0 {
+        return Mat::identity(q, q);
+    }
+    let qr = et.col_piv_qr();
+    let rr = qr.R();
+    let kmax = q.min(r);
+    let r0 = rr[(0, 0)].abs();
+    let rank = (0..kmax).filter(|&i| rr[(i, i)].abs() > 1e-10 * r0).count();
+    let qm = qr.compute_Q();
+    Mat::from_fn(q, q - rank, |i, j| qm[(i, rank + j)])
+}
+
+/// Theorem 1 lifted to an [`Sdp`], and how to read Y, F, Σ, M back from its solution.
+pub struct Lifted {
+    pub sdp: Sdp,
+    /// Y, F, Σ, M of the solution are `w_scale` times those of the scaled problem (W/w_scale).
+    pub w_scale: f64,
+    n: usize,
+    m: usize,
+    a: Mat<f64>,
+    b: Mat<f64>,
+    alpha: f64,
+    formulation: Formulation,
+}
+
+/// Y, F, Σ (and M in the full formulation) of a point.
+#[derive(Debug, Clone)]
+pub struct Point {
+    pub y: DMatrix<f64>,
+    pub f: DMatrix<f64>,
+    pub sigma: DMatrix<f64>,
+    /// Some in [`Formulation::Full`]; None in [`Formulation::Reduced`] (M is rebuilt by the caller).
+    pub m: Option<DMatrix<f64>>,
+}
+
+impl Lifted {
+    /// Builds the program for a validated problem.
+    pub fn new(p: &Problem) -> Lifted {
+        let (n, m) = (p.a.nrows(), p.b.ncols());
+        let w_scale = (0..n).map(|i| p.w[(i, i)]).fold(0.0, f64::max);
+        let w = to_faer(&(&p.w / w_scale));
+        let a = to_faer(&p.a);
+        let b = to_faer(&p.b);
+        let tri = n * (n + 1) / 2;
+        let q = tri + m * n;
+        let n_asym = n * (n - 1) / 2;
+        let n_gain = if p.fixed_gain.is_some() { m * n } else { 0 };
+        // Eᵀ: row = variable of u, column = constraint.
+        let mut et = Mat::<f64>::zeros(q, n_asym + n_gain);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        let asym_row = |i: usize, j: usize| j * (j - 1) / 2 + i; // i < j
+        let k = p.fixed_gain.as_ref().map(to_faer);
+        for bb in 0..n {
+            for aa in 0..=bb {
+                let var = tri_index(aa, bb);
+                // H = A·Y_basis: columns bb = A[:, aa]·c, aa = A[:, bb]·c.
+                let c = if aa == bb { 1.0 } else { r };
+                let mut h = Mat::<f64>::zeros(n, n);
+                for i in 0..n {
+                    h[(i, bb)] += c * a[(i, aa)];
+                    if aa != bb {
+                        h[(i, aa)] += c * a[(i, bb)];
+                    }
+                }
+                for j in 1..n {
+                    for i in 0..j {
+                        et[(var, asym_row(i, j))] = h[(i, j)] - h[(j, i)];
+                    }
+                }
+                if let Some(k) = &k {
+                    // (F − K Y)_{l j}: −K·Y_basis.
+                    for l in 0..m {
+                        et[(var, n_asym + bb * m + l)] -= c * k[(l, aa)];
+                        if aa != bb {
+                            et[(var, n_asym + aa * m + l)] -= c * k[(l, bb)];
+                        }
+                    }
+                }
+            }
+        }
+        for j in 0..n {
+            for l in 0..m {
+                let var = tri + j * m + l;
+                // H = B·E_lj: column j = B[:, l].
+                for i in 0..n {
+                    if i < j {
+                        et[(var, asym_row(i, j))] += b[(i, l)];
+                    } else if i > j {
+                        et[(var, asym_row(j, i))] -= b[(i, l)];
+                    }
+                }
+                if k.is_some() {
+                    et[(var, n_asym + j * m + l)] += 1.0;
+                }
+            }
+        }
+        let lift = null_space(&et);
+        drop(et);
+        let full = p.formulation == Formulation::Full;
+        let map = |parts: Vec<Lin>| Theorem1Map {
+            n,
+            m,
+            a: a.clone(),
+            b: b.clone(),
+            alpha: p.alpha,
+            parts,
+        };
+        let lam = p.lambda;
+        let zero = Lin::default();
+        let mut blocks = vec![Block {
+            constant: Mat::zeros(2 * n, 2 * n),
+            map: Some(Box::new(map(vec![lin(lam, 0.0, 0.0), lin(0.0, 0.0, 1.0), lin(1.0, 0.0, 0.0)])) as _),
+            sparse: vec![],
+        }];
+        let n_extra = if full { tri } else { 0 };
+        if full {
+            let m_terms = |offset: usize| -> Vec<SparseTerm> {
+                let mut v = Vec::with_capacity(tri);
+                for bb in 0..n {
+                    for aa in 0..=bb {
+                        let entries = if aa == bb {
+                            vec![(offset + aa, offset + aa, 1.0)]
+                        } else {
+                            vec![(offset + aa, offset + bb, r), (offset + bb, offset + aa, r)]
+                        };
+                        v.push(SparseTerm {
+                            var: lift.ncols() + tri_index(aa, bb),
+                            entries,
+                        });
+                    }
+                }
+                v
+            };
+            let c2 = Mat::from_fn(2 * n, 2 * n, |i, j| if i < n && j < n { -w[(i, j)] } else { 0.0 });
+            blocks.push(Block {
+                constant: c2,
+                map: Some(Box::new(map(vec![lin(0.0, 1.0, 0.0), lin(0.0, 0.0, 1.0), zero])) as _),
+                sparse: m_terms(n),
+            });
+            blocks.push(Block {
+                constant: Mat::zeros(2 * n, 2 * n),
+                map: Some(Box::new(map(vec![zero, lin(1.0, 0.0, 0.0), lin(0.0, 1.0, 0.0)])) as _),
+                sparse: m_terms(0),
+            });
+        } else {
+            blocks.push(Block {
+                constant: &w * -1.0,
+                map: Some(Box::new(map(vec![lin(0.0, 1.0, 0.0)])) as _),
+                sparse: vec![],
+            });
+        }
+        let n_vars = lift.ncols() + n_extra;
+        let mut lifted = Lifted {
+            sdp: Sdp {
+                lift,
+                n_extra,
+                c: vec![0.0; n_vars],
+                blocks,
+            },
+            w_scale,
+            n,
+            m,
+            a,
+            b,
+            alpha: p.alpha,
+            formulation: p.formulation,
+        };
+        lifted.equilibrate();
+        lifted
+    }
+
+    /// Divides each block by the largest Frobenius norm among its constant and its
+    /// constraint matrices (an exact rescaling of the cone).
+    fn equilibrate(&mut self) {
+        let sdp = &mut self.sdp;
+        let pl = sdp.lift.ncols();
+        for blk in sdp.blocks.iter_mut() {
+            let mut s = crate::sdp::fro_norm(&blk.constant);
+            if let Some(m) = &blk.map {
+                for k in 0..pl {
+                    s = s.max(crate::sdp::fro_norm(&m.apply(sdp.lift.col_as_slice(k))));
+                }
+            }
+            for t in &blk.sparse {
+                s = s.max(t.entries.iter().map(|e| e.2 * e.2).sum::<f64>().sqrt());
+            }
+            if !(s > 0.0 && s.is_finite()) {
+                continue;
+            }
+            let inv = 1.0 / s;
+            blk.constant = &blk.constant * inv;
+            if let Some(m) = blk.map.take() {
+                blk.map = Some(Box::new(Scaled { inner: m, scale: inv }));
+            }
+            for t in blk.sparse.iter_mut() {
+                for e in t.entries.iter_mut() {
+                    e.2 *= inv;
+                }
+            }
+        }
+    }
+
+    /// Y, F, Σ (original units) and M (full formulation) from the SDP's x.
+    pub fn point(&self, x: &[f64]) -> Point {
+        let (n, m) = (self.n, self.m);
+        let pl = self.sdp.lift.ncols();
+        let q = self.sdp.lift.nrows();
+        let mut u = vec![0.0; q];
+        for (k, &xk) in x[..pl].iter().enumerate() {
+            for (ui, ni) in u.iter_mut().zip(self.sdp.lift.col_as_slice(k)) {
+                *ui += xk * ni;
+            }
+        }
+        let helper = Theorem1Map {
+            n,
+            m,
+            a: self.a.clone(),
+            b: self.b.clone(),
+            alpha: self.alpha,
+            parts: vec![],
+        };
+        let (y, f, sigma, _) = helper.matrices(&u);
+        let t = self.w_scale;
+        let to_na = |x: &Mat<f64>| DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| t * x[(i, j)]);
+        let mm = (self.formulation == Formulation::Full).then(|| {
+            let r = std::f64::consts::FRAC_1_SQRT_2;
+            DMatrix::from_fn(n, n, |i, j| {
+                let v = x[pl + tri_index(i, j)];
+                t * if i == j { v } else { v * r }
+            })
+        });
+        Point {
+            y: to_na(&y),
+            f: to_na(&f),
+            sigma: to_na(&sigma),
+            m: mm,
+        }
+    }
+}
+
+/// A map multiplied by a constant.
+struct Scaled {
+    inner: Box<dyn LinearMap>,
+    scale: f64,
+}
+
+impl LinearMap for Scaled {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    fn len_in(&self) -> usize {
+        self.inner.len_in()
+    }
+    fn apply(&self, u: &[f64]) -> Mat<f64> {
+        self.inner.apply(u) * self.scale
+    }
+    fn adjoint_add(&self, t: faer::MatRef<'_, f64>, out: &mut [f64]) {
+        let tt = t * self.scale;
+        self.inner.adjoint_add(tt.as_ref(), out);
+    }
+}

@@ -1,0 +1,123 @@
+//! Shared by the tests and the bench: plants, the IPM problem for a plant, and an
+//! independent verifier of Theorem 1 at a returned point.
+#![allow(dead_code)]
+
+use nalgebra::DMatrix;
+use ngd_ipm::{Formulation, Problem, Solution};
+use ngdctl::ngd;
+use ngdctl::plant::Plant;
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The bundled plant (n = 4) or bench/problems/ngd_random_n{n}.toml.
+pub fn plant(n: Option<usize>) -> Plant {
+    match n {
+        None => ngdctl::plant::load(None).unwrap(),
+        Some(n) => {
+            let p = root().join(format!("bench/problems/ngd_random_n{n}.toml"));
+            ngdctl::plant::load(Some(&p)).unwrap()
+        }
+    }
+}
+
+pub fn problem(p: &Plant, alpha: f64, lambda: f64, formulation: Formulation) -> Problem {
+    Problem {
+        a: p.a.clone(),
+        b: p.b.clone(),
+        w: p.w.clone(),
+        alpha,
+        lambda,
+        fixed_gain: None,
+        formulation,
+    }
+}
+
+/// What the verifier found at the polished point.
+#[derive(Debug)]
+pub struct Verdict {
+    pub equality_residual: f64,
+    /// λ_min/‖block‖₂ of the three LMIs of Theorem 1.
+    pub lmi_rel: [f64; 3],
+    pub rho: f64,
+    pub k: DMatrix<f64>,
+    /// ngdctl's own certificate on the same point.
+    pub ngdctl_passed: bool,
+    pub ngdctl_failures: String,
+}
+
+impl Verdict {
+    pub fn passed(&self, lambda: f64) -> bool {
+        self.equality_residual <= 1e-9
+            && self.lmi_rel.iter().all(|&l| l >= -1e-9)
+            && self.rho <= lambda.sqrt() + 1e-9
+            && self.ngdctl_passed
+    }
+}
+
+fn lmin_rel(m: &DMatrix<f64>) -> f64 {
+    let ev = nalgebra::SymmetricEigen::new(m.clone()).eigenvalues;
+    let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = ev.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    lo / hi.max(f64::MIN_POSITIVE)
+}
+
+/// K = F Y⁻¹, ngdctl's polish, then the checks (M rebuilt with ngdctl's formula for the
+/// reduced formulation).
+pub fn verify(p: &Plant, alpha: f64, lambda: f64, sol: &Solution) -> Option<Verdict> {
+    let pt = sol.point.as_ref()?;
+    let chol = nalgebra::Cholesky::new(pt.y.clone())?;
+    let k = chol.solve(&pt.f.transpose()).transpose();
+    let (y, f, sigma) = ngd::polish(p, alpha, &k, pt.y.clone(), pt.f.clone(), pt.sigma.clone());
+    let m = match &pt.m {
+        Some(m) => m.clone(),
+        None => ngd::sdp::rebuild_m(&y, &sigma, &p.w, alpha),
+    };
+    let fro = |x: &DMatrix<f64>| x.norm();
+    let (a, b, w) = (&p.a, &p.b, &p.w);
+    let resid = a * &y + b * &f - &y + &sigma * (2.0 * alpha);
+    let scale = fro(a) * fro(&y) + fro(b) * fro(&f) + fro(&y) + 2.0 * alpha * fro(&sigma);
+    let z = &y - &sigma * (2.0 * alpha);
+    let blk = |a11: &DMatrix<f64>, a12: &DMatrix<f64>, a22: &DMatrix<f64>| {
+        let n = a11.nrows();
+        let mut out = DMatrix::zeros(2 * n, 2 * n);
+        out.view_mut((0, 0), (n, n)).copy_from(a11);
+        out.view_mut((0, n), (n, n)).copy_from(a12);
+        out.view_mut((n, 0), (n, n)).copy_from(&a12.transpose());
+        out.view_mut((n, n), (n, n)).copy_from(a22);
+        out
+    };
+    let lmi_rel = [
+        lmin_rel(&blk(&(&y * lambda), &z, &y)),
+        lmin_rel(&blk(&(&sigma - w), &z, &m)),
+        lmin_rel(&blk(&m, &y, &sigma)),
+    ];
+    let acl = a + b * &k;
+    let rho = acl.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max);
+    let point = ngd::certificate::Point {
+        a,
+        b,
+        w,
+        alpha,
+        lambda,
+        y: &y,
+        f: &f,
+        sigma: &sigma,
+        m: &m,
+        k: &k,
+    };
+    let (ngdctl_passed, ngdctl_failures) = match ngd::certificate::certify(&point, &Default::default()) {
+        Ok(c) => (c.certificate.passed, c.certificate.failures()),
+        Err(e) => (false, e.to_string()),
+    };
+    Some(Verdict {
+        equality_residual: fro(&resid) / scale.max(f64::MIN_POSITIVE),
+        lmi_rel,
+        rho,
+        k,
+        ngdctl_passed,
+        ngdctl_failures,
+    })
+}
