@@ -81,6 +81,9 @@ pub struct Sdp {
 pub enum Status {
     /// Primal and dual residuals and the gap are within the tolerances.
     Solved,
+    /// Progress stopped (step collapse or iteration limit) within the reduced tolerances
+    /// (Clarabel's AlmostSolved).
+    AlmostSolved,
     /// A certificate of primal infeasibility was found (z ⪰ 0, 𝒜*z ≈ 0, ⟨C, z⟩ < 0).
     PrimalInfeasible,
     /// A certificate of dual infeasibility was found (𝒜x ⪰ 0, cᵀx < 0).
@@ -93,7 +96,8 @@ pub enum Status {
     InvalidInput,
 }
 
-/// Stopping rules and limits; [`Settings::default`] mirrors Clarabel's defaults.
+/// Stopping rules and limits; [`Settings::default`] mirrors Clarabel's defaults. Solved
+/// also requires the point x/τ itself to satisfy every LMI to within eps_feas (relative).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
     /// Iteration limit (Clarabel: 200).
@@ -106,6 +110,10 @@ pub struct Settings {
     pub eps_feas: f64,
     /// Infeasibility certificate tolerance (Clarabel's eps_primal_inf / eps_dual_inf: 1e-8).
     pub eps_infeas: f64,
+    /// Reduced tolerances for [`Status::AlmostSolved`] (Clarabel: 5e-5, 5e-5, 1e-4).
+    pub eps_abs_reduced: f64,
+    pub eps_rel_reduced: f64,
+    pub eps_feas_reduced: f64,
     /// Fraction of the distance to the cone boundary taken per step (0.99).
     pub step_fraction: f64,
     /// Static regularisation of the Schur complement, relative to its largest diagonal entry.
@@ -120,6 +128,9 @@ impl Default for Settings {
             eps_rel: 1e-8,
             eps_feas: 1e-8,
             eps_infeas: 1e-8,
+            eps_abs_reduced: 5e-5,
+            eps_rel_reduced: 5e-5,
+            eps_feas_reduced: 1e-4,
             step_fraction: 0.99,
             static_reg: 1e-13,
         }
@@ -134,6 +145,9 @@ impl Settings {
             ("eps_rel", self.eps_rel),
             ("eps_feas", self.eps_feas),
             ("eps_infeas", self.eps_infeas),
+            ("eps_abs_reduced", self.eps_abs_reduced),
+            ("eps_rel_reduced", self.eps_rel_reduced),
+            ("eps_feas_reduced", self.eps_feas_reduced),
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -569,37 +583,72 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
             }
         };
         let gap_rel = res.gap / (res.cx.abs().min(res.cz.abs()) / st.tau).max(1.0);
-        if res.pres <= settings.eps_feas
-            && res.dres <= settings.eps_feas
-            && (res.gap <= settings.eps_abs || gap_rel <= settings.eps_rel)
-        {
+        let converged = |feas: f64, abs: f64, rel: f64| {
+            res.pres <= feas && res.dres <= feas && (res.gap <= abs || gap_rel <= rel) && point_feasible(sdp, &st, feas)
+        };
+        if converged(settings.eps_feas, settings.eps_abs, settings.eps_rel) {
             return finish(Status::Solved, &st);
         }
-        if res.cz < 0.0 && res.az_norm <= settings.eps_infeas * -res.cz {
+        let almost = || {
+            converged(
+                settings.eps_feas_reduced,
+                settings.eps_abs_reduced,
+                settings.eps_rel_reduced,
+            )
+        };
+        // As Clarabel: certificates are only looked for once κ/τ > 1.
+        let infeasible_looking = st.kappa > st.tau;
+        if infeasible_looking && res.cz < 0.0 && res.az_norm <= settings.eps_infeas * -res.cz {
             return finish(Status::PrimalInfeasible, &st);
         }
-        if res.cx < 0.0 && res.ax_minus_s_norm <= settings.eps_infeas * -res.cx {
+        if infeasible_looking && res.cx < 0.0 && res.ax_minus_s_norm <= settings.eps_infeas * -res.cx {
             return finish(Status::DualInfeasible, &st);
         }
+        let stop = |status, msg: &str| {
+            if almost() {
+                finish(Status::AlmostSolved, &st)
+            } else {
+                let mut out = finish(status, &st);
+                out.message = Some(msg.into());
+                out
+            }
+        };
         if iter == settings.max_iter {
-            return finish(Status::MaxIterations, &st);
+            return stop(Status::MaxIterations, "iteration limit");
         }
-        match iterate(sdp, settings, &mut st, &res, mu) {
+        let mut trial = State {
+            x: st.x.clone(),
+            s: st.s.clone(),
+            z: st.z.clone(),
+            tau: st.tau,
+            kappa: st.kappa,
+        };
+        match iterate(sdp, settings, &mut trial, &res, mu) {
             Some(a) => step = a,
             None => {
-                let mut out = finish(Status::NumericalError, &st);
-                out.message = Some("a scaling or Schur complement factorisation failed".into());
-                return out;
+                return stop(
+                    Status::NumericalError,
+                    "a scaling or Schur complement factorisation failed",
+                )
             }
         }
         small_steps = if step < 1e-8 { small_steps + 1 } else { 0 };
         if small_steps >= 5 {
-            let mut out = finish(Status::NumericalError, &st);
-            out.message = Some("the step length collapsed".into());
-            return out;
+            return stop(Status::NumericalError, "the step length collapsed");
         }
+        st = trial;
     }
     unreachable!("the loop returns at iter == max_iter")
+}
+
+/// Whether every block C_j + 𝒜_j(x/τ) itself (not only the slack s/τ) has
+/// λ_min ≥ −eps·‖·‖_F: a feasibility problem is only solved by a point that satisfies it.
+fn point_feasible(sdp: &Sdp, st: &State, eps: f64) -> bool {
+    let xbar: Vec<f64> = st.x.iter().map(|v| v / st.tau).collect();
+    sdp.blocks.iter().zip(sdp.apply(&xbar)).all(|(b, a)| {
+        let m = &b.constant + &a;
+        min_eig(m.as_ref()).is_some_and(|e| e >= -eps * fro(m.as_ref()))
+    })
 }
 
 fn residuals(sdp: &Sdp, st: &State, c_norm: f64, h_norm: f64) -> Residuals {

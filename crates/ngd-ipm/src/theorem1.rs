@@ -248,11 +248,84 @@ pub fn null_space(et: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(q, q - rank, |i, j| qm[(i, rank + j)])
 }
 
+/// An exact change of units: x̂ = D⁻¹x, û = S⁻¹u, Ŵ = D⁻¹WD⁻¹/w, so Â = D⁻¹AD,
+/// B̂ = D⁻¹BS, K̂ = S⁻¹KD, and Y = w·DŶD, F = w·SF̂D, Σ = w·DΣ̂D, M = w·DM̂D. D balances
+/// the rows and columns of A together with the noise standard deviations (Osborne's
+/// iteration in powers of two, noise counted in the rows), S gives B̂ unit columns, w gives
+/// Ŵ a unit largest diagonal entry. Badly scaled state units otherwise let an almost-zero Y
+/// pass the absolute part of the stopping rules.
+#[derive(Debug, Clone)]
+pub struct Units {
+    pub d: Vec<f64>,
+    pub s: Vec<f64>,
+    pub w: f64,
+}
+
+fn pow2(x: f64) -> f64 {
+    if x.is_finite() && x > 0.0 {
+        2f64.powi(x.log2().round() as i32)
+    } else {
+        1.0
+    }
+}
+
+impl Units {
+    pub fn balance(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &DMatrix<f64>) -> Units {
+        let (n, m) = (a.nrows(), b.ncols());
+        let mut d = vec![1.0; n];
+        let wmax = (0..n).map(|i| w[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let noise: Vec<f64> = (0..n).map(|i| (w[(i, i)] / wmax).max(0.0).sqrt()).collect();
+        for _ in 0..30 {
+            let mut changed = false;
+            for i in 0..n {
+                let r: f64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| a[(i, j)].abs() * d[j] / d[i])
+                    .sum::<f64>()
+                    + noise[i] / d[i];
+                let c: f64 = (0..n).filter(|&j| j != i).map(|j| a[(j, i)].abs() * d[i] / d[j]).sum();
+                if r > 0.0 && c > 0.0 {
+                    let f = pow2((r / c).sqrt());
+                    if f != 1.0 && (r / f + c * f) < 0.95 * (r + c) {
+                        d[i] *= f;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let s: Vec<f64> = (0..m)
+            .map(|j| pow2(1.0 / (0..n).map(|i| (b[(i, j)] / d[i]).powi(2)).sum::<f64>().sqrt()))
+            .collect();
+        let wd = (0..n).map(|i| w[(i, i)] / (d[i] * d[i])).fold(0.0, f64::max);
+        Units {
+            d,
+            s,
+            w: wd.max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// (Â, B̂, Ŵ, K̂).
+    fn apply(&self, p: &Problem) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Option<DMatrix<f64>>) {
+        let (d, s) = (&self.d, &self.s);
+        let a = DMatrix::from_fn(p.a.nrows(), p.a.ncols(), |i, j| p.a[(i, j)] * d[j] / d[i]);
+        let b = DMatrix::from_fn(p.b.nrows(), p.b.ncols(), |i, j| p.b[(i, j)] * s[j] / d[i]);
+        let w = DMatrix::from_fn(p.w.nrows(), p.w.ncols(), |i, j| p.w[(i, j)] / (d[i] * d[j] * self.w));
+        let k = p
+            .fixed_gain
+            .as_ref()
+            .map(|k| DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] * d[j] / s[i]));
+        (a, b, w, k)
+    }
+}
+
 /// Theorem 1 lifted to an [`Sdp`], and how to read Y, F, Σ, M back from its solution.
 pub struct Lifted {
     pub sdp: Sdp,
-    /// Y, F, Σ, M of the solution are `w_scale` times those of the scaled problem (W/w_scale).
-    pub w_scale: f64,
+    /// The change of units the SDP is posed in.
+    pub units: Units,
     n: usize,
     m: usize,
     a: Mat<f64>,
@@ -275,10 +348,9 @@ impl Lifted {
     /// Builds the program for a validated problem.
     pub fn new(p: &Problem) -> Lifted {
         let (n, m) = (p.a.nrows(), p.b.ncols());
-        let w_scale = (0..n).map(|i| p.w[(i, i)]).fold(0.0, f64::max);
-        let w = to_faer(&(&p.w / w_scale));
-        let a = to_faer(&p.a);
-        let b = to_faer(&p.b);
+        let units = Units::balance(&p.a, &p.b, &p.w);
+        let (a, b, w, k) = units.apply(p);
+        let (a, b, w) = (to_faer(&a), to_faer(&b), to_faer(&w));
         let tri = n * (n + 1) / 2;
         let q = tri + m * n;
         let n_asym = n * (n - 1) / 2;
@@ -287,7 +359,7 @@ impl Lifted {
         let mut et = Mat::<f64>::zeros(q, n_asym + n_gain);
         let r = std::f64::consts::FRAC_1_SQRT_2;
         let asym_row = |i: usize, j: usize| j * (j - 1) / 2 + i; // i < j
-        let k = p.fixed_gain.as_ref().map(to_faer);
+        let k = k.as_ref().map(to_faer);
         for bb in 0..n {
             for aa in 0..=bb {
                 let var = tri_index(aa, bb);
@@ -395,7 +467,7 @@ impl Lifted {
                 c: vec![0.0; n_vars],
                 blocks,
             },
-            w_scale,
+            units,
             n,
             m,
             a,
@@ -458,20 +530,24 @@ impl Lifted {
             parts: vec![],
         };
         let (y, f, sigma, _) = helper.matrices(&u);
-        let t = self.w_scale;
-        let to_na = |x: &Mat<f64>| DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| t * x[(i, j)]);
+        let (d, s, t) = (&self.units.d, &self.units.s, self.units.w);
+        let back = |x: &Mat<f64>| DMatrix::from_fn(n, n, |i, j| t * d[i] * x[(i, j)] * d[j]);
         let mm = (self.formulation == Formulation::Full).then(|| {
             let r = std::f64::consts::FRAC_1_SQRT_2;
-            DMatrix::from_fn(n, n, |i, j| {
+            Mat::from_fn(n, n, |i, j| {
                 let v = x[pl + tri_index(i, j)];
-                t * if i == j { v } else { v * r }
+                if i == j {
+                    v
+                } else {
+                    v * r
+                }
             })
         });
         Point {
-            y: to_na(&y),
-            f: to_na(&f),
-            sigma: to_na(&sigma),
-            m: mm,
+            y: back(&y),
+            f: DMatrix::from_fn(m, n, |i, j| t * s[i] * f[(i, j)] * d[j]),
+            sigma: back(&sigma),
+            m: mm.as_ref().map(back),
         }
     }
 }
