@@ -27,8 +27,9 @@
 //! formed as Nᵀ [L*(V L(N e_k) V)]_k — each scaling is applied as two d×d products, never
 //! as a Kronecker product — and factored by a dense Cholesky.
 
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
-use faer::{Mat, MatRef, Side};
+use faer::{Accum, Mat, MatRef, Par, Side};
 
 /// A linear map ℝ^q → symmetric d×d matrices, given by its action and its adjoint.
 pub trait LinearMap: Sync + Send {
@@ -231,6 +232,16 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// a·b, sequential below 2²⁴ multiply-adds (faer's thread pool costs more than it saves
+/// there, and the Schur complement is already parallel over its columns).
+pub fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut c = Mat::zeros(a.nrows(), b.ncols());
+    let work = a.nrows() * a.ncols() * b.ncols();
+    let par = if work < 1 << 24 { Par::Seq } else { Par::rayon(0) };
+    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, par);
+    c
+}
+
 /// (X + Xᵀ)/2.
 pub fn sym(x: MatRef<'_, f64>) -> Mat<f64> {
     Mat::from_fn(x.nrows(), x.ncols(), |i, j| 0.5 * (x[(i, j)] + x[(j, i)]))
@@ -238,8 +249,8 @@ pub fn sym(x: MatRef<'_, f64>) -> Mat<f64> {
 
 /// a · b · aᵀ for symmetric b, symmetrised.
 fn congruence(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let t = a * b;
-    sym((&t * a.transpose()).as_ref())
+    let t = mul(a, b);
+    sym(mul(t.as_ref(), a.transpose()).as_ref())
 }
 
 fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
@@ -352,23 +363,48 @@ impl Sdp {
         out
     }
 
-    /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p).
+    /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p). The lifted columns k are split over the
+    /// available threads: each forms V L(N e_k) V (two d×d products) and its adjoint.
     fn schur_add(&self, v: &[Mat<f64>], h: &mut Mat<f64>) {
         let pl = self.n_lift();
         let q = self.lift.nrows();
         let mut g = Mat::<f64>::zeros(q, pl);
         for (b, vj) in self.blocks.iter().zip(v) {
             if let Some(m) = &b.map {
-                for k in 0..pl {
+                let threads = std::thread::available_parallelism()
+                    .map_or(1, |t| t.get())
+                    .min(pl.max(1));
+                let chunk = pl.div_ceil(threads.max(1)).max(1);
+                let column = |k: usize| -> (Vec<f64>, Vec<(usize, f64)>) {
                     let ak = m.apply(self.lift.col_as_slice(k));
-                    let t = vj * &ak * vj;
+                    let t = mul(mul(vj.as_ref(), ak.as_ref()).as_ref(), vj.as_ref());
                     let t = sym(t.as_ref());
-                    let gk = g.col_as_slice_mut(k);
-                    m.adjoint_add(t.as_ref(), gk);
-                    for st in &b.sparse {
-                        let val: f64 = st.entries.iter().map(|&(r, c, w)| w * t[(c, r)]).sum();
-                        h[(k, st.var)] += val;
-                        h[(st.var, k)] += val;
+                    let mut gk = vec![0.0; q];
+                    m.adjoint_add(t.as_ref(), &mut gk);
+                    let cross = b
+                        .sparse
+                        .iter()
+                        .map(|st| (st.var, st.entries.iter().map(|&(r, c, w)| w * t[(c, r)]).sum()))
+                        .collect();
+                    (gk, cross)
+                };
+                let results: Vec<Vec<(Vec<f64>, Vec<(usize, f64)>)>> = std::thread::scope(|sc| {
+                    let handles: Vec<_> = (0..pl)
+                        .step_by(chunk)
+                        .map(|k0| {
+                            let column = &column;
+                            sc.spawn(move || (k0..(k0 + chunk).min(pl)).map(column).collect::<Vec<_>>())
+                        })
+                        .collect();
+                    handles.into_iter().map(|h| h.join().expect("Schur worker")).collect()
+                });
+                for (k, (gk, cross)) in results.into_iter().flatten().enumerate() {
+                    for (gi, x) in g.col_as_slice_mut(k).iter_mut().zip(gk) {
+                        *gi += x;
+                    }
+                    for (var, val) in cross {
+                        h[(k, var)] += val;
+                        h[(var, k)] += val;
                     }
                 }
             }
@@ -388,7 +424,7 @@ impl Sdp {
             }
         }
         if pl > 0 {
-            let hl = self.lift.transpose() * &g;
+            let hl = mul(self.lift.transpose(), g.as_ref());
             for j in 0..pl {
                 for i in 0..pl {
                     h[(i, j)] += 0.5 * (hl[(i, j)] + hl[(j, i)]);
@@ -445,7 +481,7 @@ impl Scaling {
     fn new(s: &Mat<f64>, z: &Mat<f64>) -> Option<Scaling> {
         let l1 = lower_cholesky(s.as_ref())?;
         let l2 = lower_cholesky(z.as_ref())?;
-        let m = l2.transpose() * &l1;
+        let m = mul(l2.transpose(), l1.as_ref());
         let svd = m.svd().ok()?;
         let d = s.nrows();
         let sv = svd.S().column_vector();
@@ -455,12 +491,12 @@ impl Scaling {
         }
         let isq: Vec<f64> = lam.iter().map(|l| 1.0 / l.sqrt()).collect();
         let (u, vv) = (svd.U(), svd.V());
-        let lv = &l1 * vv;
-        let lu = &l2 * u;
+        let lv = mul(l1.as_ref(), vv);
+        let lu = mul(l2.as_ref(), u);
         let r = Mat::from_fn(d, d, |i, j| lv[(i, j)] * isq[j]);
         let rit = Mat::from_fn(d, d, |i, j| lu[(i, j)] * isq[j]);
-        let g = sym((&r * r.transpose()).as_ref());
-        let v = sym((&rit * rit.transpose()).as_ref());
+        let g = sym(mul(r.as_ref(), r.transpose()).as_ref());
+        let v = sym(mul(rit.as_ref(), rit.transpose()).as_ref());
         Some(Scaling { r, rit, lam, g, v })
     }
     /// R⁻¹ Δs R⁻ᵀ.
@@ -852,7 +888,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         .zip(ss.iter().zip(&zz))
         .map(|(w, (s, z))| {
             let n = w.lam.len();
-            let p = s * z;
+            let p = mul(s.as_ref(), z.as_ref());
             Mat::from_fn(n, n, |i, j| {
                 let base = if i == j { -w.lam[i] * w.lam[i] + sigma * mu } else { 0.0 };
                 base - 0.5 * (p[(i, j)] + p[(j, i)])

@@ -10,7 +10,7 @@
 //! (n + m·n for a free gain) plus, in the full formulation, the n(n+1)/2 entries of M.
 //! Z = Y − 2αΣ = sym(H).
 
-use crate::sdp::{Block, LinearMap, Sdp, SparseTerm};
+use crate::sdp::{mul, Block, LinearMap, Sdp, SparseTerm};
 use faer::Mat;
 use nalgebra::DMatrix;
 
@@ -78,7 +78,7 @@ impl Theorem1Map {
     /// Y, Σ, Z at u.
     fn matrices(&self, u: &[f64]) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
         let (y, f) = self.unpack(u);
-        let h = &self.a * &y + &self.b * &f;
+        let h = mul(self.a.as_ref(), y.as_ref()) + mul(self.b.as_ref(), f.as_ref());
         let z = crate::sdp::sym(h.as_ref());
         let sigma = (&y - &z) * (0.5 / self.alpha);
         (y, f, sigma, z)
@@ -144,8 +144,8 @@ impl LinearMap for Theorem1Map {
         // ⟨X_Σ, Σ⟩ + ⟨X_Z, Z⟩ = ⟨X_Σ/(2α), Y⟩ + ⟨Q, A Y + B F⟩ with Q = X_Z − X_Σ/(2α).
         let k = 0.5 / self.alpha;
         let q = &xz - &xsig * k;
-        let gy = &xy + &xsig * k + self.a.transpose() * &q;
-        let gf = self.b.transpose() * &q;
+        let gy = &xy + &xsig * k + mul(self.a.transpose(), q.as_ref());
+        let gf = mul(self.b.transpose(), q.as_ref());
         let r2 = std::f64::consts::SQRT_2;
         for b in 0..n {
             for a in 0..=b {
