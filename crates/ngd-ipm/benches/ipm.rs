@@ -5,6 +5,8 @@
 //!     NGD_IPM_LARGE=32 NGD_IPM_REPS=3 nice cargo bench -p ngd-ipm --bench ipm   # interleaved
 //!     NGD_IPM_LARGE=64 NGD_IPM_ONLY_IPM=1 ...                      # IPM only (n = 64, 96, 128)
 //!     NGD_IPM_GAINS=1 ...                                          # K differences, paper's α
+//!     NGD_IPM_FORM=reduced ...    # one formulation only (NGD_IPM_LARGE)
+//!     NGD_IPM_NO_POLISH=1 ...     # certify the IPM's point without ngdctl's polish (n ≥ 64)
 //!
 //! NGD_IPM_LARGE runs the solvers alternately (Clarabel, IPM, Clarabel, IPM, …) NGD_IPM_REPS
 //! times and prints the medians, so load changes on the shared machine hit both.
@@ -37,8 +39,9 @@ fn load(n: usize) -> Plant {
     }
 }
 
-/// A certified design by the IPM: solve, then ngdctl's polish and certificate.
-fn ipm_design(p: &Plant, alpha: f64, f: Formulation) -> (Verdict, u32) {
+/// A certified design by the IPM: solve, then ngdctl's polish and certificate; also the
+/// iterations and the solver's own time (setup + iterations, seconds).
+fn ipm_design(p: &Plant, alpha: f64, f: Formulation) -> (Verdict, u32, f64) {
     let sol = ngd_ipm::solve(&problem(p, alpha, LAMBDA, f), &Settings::default());
     assert!(
         matches!(sol.status, Status::Solved | Status::AlmostSolved),
@@ -46,9 +49,10 @@ fn ipm_design(p: &Plant, alpha: f64, f: Formulation) -> (Verdict, u32) {
         p.name,
         sol.status
     );
-    let v = verify(p, alpha, LAMBDA, &sol).expect("a point");
+    let polish = !std::env::var("NGD_IPM_NO_POLISH").is_ok_and(|v| v == "1");
+    let v = verify_with(p, alpha, LAMBDA, &sol, polish).expect("a point");
     assert!(v.passed(LAMBDA), "{}: {v:?}", p.name);
-    (v, sol.iterations)
+    (v, sol.iterations, sol.setup_time + sol.solve_time)
 }
 
 fn clarabel_design(p: &Plant, alpha: f64, f: ngd::Formulation) -> ngd::NgdDesign {
@@ -96,10 +100,14 @@ fn large(sizes: &str) {
         .and_then(|s| s.parse().ok())
         .unwrap_or(3);
     let only_ipm = std::env::var("NGD_IPM_ONLY_IPM").is_ok_and(|v| v == "1");
+    let only_form = std::env::var("NGD_IPM_FORM").ok();
     for n in sizes.split(',').map(|s| s.trim().parse::<usize>().unwrap()) {
         let p = load(n);
         for (fi, fc, label) in FORMS {
-            let (mut tc, mut ti) = (vec![], vec![]);
+            if only_form.as_deref().is_some_and(|f| f != label) {
+                continue;
+            }
+            let (mut tc, mut ti, mut ts) = (vec![], vec![], vec![]);
             let mut iters = 0;
             for _ in 0..reps {
                 if !only_ipm {
@@ -109,17 +117,19 @@ fn large(sizes: &str) {
                     assert!(d.certificate.passed);
                 }
                 let t0 = Instant::now();
-                let (_, it) = ipm_design(&p, ALPHA, fi);
+                let (_, it, solver) = ipm_design(&p, ALPHA, fi);
                 ti.push(t0.elapsed().as_secs_f64());
+                ts.push(solver);
                 iters = it;
             }
             let mi = median(ti.clone());
+            let ms = median(ts);
             if only_ipm {
-                println!("n = {n} {label}: ipm {mi:.3} s ({iters} iterations; runs {ti:.3?})");
+                println!("n = {n} {label}: ipm {mi:.3} s certified design, of which the IPM {ms:.3} s ({iters} iterations; runs {ti:.3?})");
             } else {
                 let mc = median(tc.clone());
                 println!(
-                    "n = {n} {label}: clarabel {mc:.3} s, ipm {mi:.3} s ({iters} iterations), ratio {:.1}x (runs clarabel {tc:.3?}, ipm {ti:.3?})",
+                    "n = {n} {label}: clarabel {mc:.3} s, ipm {mi:.3} s (IPM itself {ms:.3} s, {iters} iterations), ratio {:.1}x (runs clarabel {tc:.3?}, ipm {ti:.3?})",
                     mc / mi
                 );
             }
@@ -132,7 +142,7 @@ fn gains() {
     let p = load(4);
     for alpha in [0.01, 0.018, 0.025] {
         for (fi, fc, label) in FORMS {
-            let (v, _) = ipm_design(&p, alpha, fi);
+            let (v, _, _) = ipm_design(&p, alpha, fi);
             let d = clarabel_design(&p, alpha, fc);
             let rel = (&v.k - &d.k).norm() / d.k.norm();
             let rho_c = d.certificate.spectral_radius;

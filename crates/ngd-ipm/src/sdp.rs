@@ -371,11 +371,18 @@ impl Sdp {
         let mut g = Mat::<f64>::zeros(q, pl);
         for (b, vj) in self.blocks.iter().zip(v) {
             if let Some(m) = &b.map {
-                let threads = std::thread::available_parallelism()
-                    .map_or(1, |t| t.get())
-                    .min(pl.max(1));
+                // Threads only pay off beyond ~10⁷ multiply-adds per block (a spawn costs tens
+                // of µs; the bundled plant's whole solve takes a few ms).
+                let d = b.dim();
+                let threads = if pl * d * d * d < 10_000_000 {
+                    1
+                } else {
+                    std::thread::available_parallelism()
+                        .map_or(1, |t| t.get())
+                        .min(pl.max(1))
+                };
                 let chunk = pl.div_ceil(threads.max(1)).max(1);
-                let column = |k: usize| -> (Vec<f64>, Vec<(usize, f64)>) {
+                let column = |k: usize| -> SchurColumn {
                     let ak = m.apply(self.lift.col_as_slice(k));
                     let t = mul(mul(vj.as_ref(), ak.as_ref()).as_ref(), vj.as_ref());
                     let t = sym(t.as_ref());
@@ -388,16 +395,20 @@ impl Sdp {
                         .collect();
                     (gk, cross)
                 };
-                let results: Vec<Vec<(Vec<f64>, Vec<(usize, f64)>)>> = std::thread::scope(|sc| {
-                    let handles: Vec<_> = (0..pl)
-                        .step_by(chunk)
-                        .map(|k0| {
-                            let column = &column;
-                            sc.spawn(move || (k0..(k0 + chunk).min(pl)).map(column).collect::<Vec<_>>())
-                        })
-                        .collect();
-                    handles.into_iter().map(|h| h.join().expect("Schur worker")).collect()
-                });
+                let results: Vec<Vec<SchurColumn>> = if threads == 1 {
+                    vec![(0..pl).map(column).collect()]
+                } else {
+                    std::thread::scope(|sc| {
+                        let handles: Vec<_> = (0..pl)
+                            .step_by(chunk)
+                            .map(|k0| {
+                                let column = &column;
+                                sc.spawn(move || (k0..(k0 + chunk).min(pl)).map(column).collect::<Vec<_>>())
+                            })
+                            .collect();
+                        handles.into_iter().map(|h| h.join().expect("Schur worker")).collect()
+                    })
+                };
                 for (k, (gk, cross)) in results.into_iter().flatten().enumerate() {
                     for (gi, x) in g.col_as_slice_mut(k).iter_mut().zip(gk) {
                         *gi += x;
@@ -516,6 +527,12 @@ impl Scaling {
         Some(if e < 0.0 { -1.0 / e } else { f64::INFINITY })
     }
 }
+
+/// L*(V L(N e_k) V) for one column k, and its products with the block's sparse terms.
+type SchurColumn = (Vec<f64>, Vec<(usize, f64)>);
+
+/// The largest step along a direction, and the direction's Δs̃, Δz̃ in scaled coordinates.
+type ScaledStep = (f64, Vec<Mat<f64>>, Vec<Mat<f64>>);
 
 /// A search direction of the embedding.
 struct Dir {
@@ -855,7 +872,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
             kappa: d_kappa,
         }
     };
-    let max_step = |d: &Dir| -> Option<(f64, Vec<Mat<f64>>, Vec<Mat<f64>>)> {
+    let max_step = |d: &Dir| -> Option<ScaledStep> {
         let mut a = f64::INFINITY;
         let ss: Vec<Mat<f64>> = sc.iter().zip(&d.s).map(|(w, x)| w.scale_s(x)).collect();
         let zz: Vec<Mat<f64>> = sc.iter().zip(&d.z).map(|(w, x)| w.scale_z(x)).collect();

@@ -212,7 +212,7 @@ impl Problem {
             }
         }
         let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
-        if !(finite(&self.a) && finite(&self.b) && finite(&self.w) && self.fixed_gain.as_ref().is_none_or(finite)) {
+        if !(finite(&self.a) && finite(&self.b) && finite(&self.w) && self.fixed_gain.as_ref().map_or(true, finite)) {
             return Err("A, B, W and K must be finite".into());
         }
         if (0..n).any(|i| self.w[(i, i)] <= 0.0) || (&self.w - self.w.transpose()).amax() > 1e-12 * self.w.amax() {

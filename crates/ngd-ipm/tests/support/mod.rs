@@ -67,10 +67,20 @@ fn lmin_rel(m: &DMatrix<f64>) -> f64 {
 /// K = F Y⁻¹, ngdctl's polish, then the checks (M rebuilt with ngdctl's formula for the
 /// reduced formulation).
 pub fn verify(p: &Plant, alpha: f64, lambda: f64, sol: &Solution) -> Option<Verdict> {
+    verify_with(p, alpha, lambda, sol, true)
+}
+
+/// [`verify`], optionally without ngdctl's polish (its dense SVD of an n(n−1)/2 × n(n+1)/2
+/// matrix takes minutes at n = 64; the IPM's points satisfy the equality to rounding).
+pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: bool) -> Option<Verdict> {
     let pt = sol.point.as_ref()?;
     let chol = nalgebra::Cholesky::new(pt.y.clone())?;
     let k = chol.solve(&pt.f.transpose()).transpose();
-    let (y, f, sigma) = ngd::polish(p, alpha, &k, pt.y.clone(), pt.f.clone(), pt.sigma.clone());
+    let (y, f, sigma) = if polish {
+        ngd::polish(p, alpha, &k, pt.y.clone(), pt.f.clone(), pt.sigma.clone())
+    } else {
+        (pt.y.clone(), pt.f.clone(), pt.sigma.clone())
+    };
     let m = match &pt.m {
         Some(m) => m.clone(),
         None => ngd::sdp::rebuild_m(&y, &sigma, &p.w, alpha),
