@@ -98,24 +98,28 @@ fn run(p: &Plant, form: Formulation, reg: f64, v: Variant) -> (f64, String, u32,
     let secs = t0.elapsed().as_secs_f64();
     let sol = &solver.solution;
     let ok = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) && {
-        let (y, f, sigma, m) = sdp::read_point(&data.layout, &sol.x, &p.a, &p.b, &p.w, ALPHA);
-        match nalgebra::Cholesky::new(y.clone()) {
+        let v = sdp::read_point(&data.layout, &sol.x, &p.a, &p.b, &p.w, ALPHA);
+        match nalgebra::Cholesky::new(v.y.clone()) {
             Some(ch) => {
-                let k = ch.solve(&f.transpose()).transpose();
-                let (y, f, sigma) = ngd::polish(p, ALPHA, &k, y, f, sigma);
-                let pt = certificate::Point {
-                    a: &p.a,
-                    b: &p.b,
-                    w: &p.w,
-                    alpha: ALPHA,
-                    lambda: LAMBDA,
-                    y: &y,
-                    f: &f,
-                    sigma: &sigma,
-                    m: &m,
-                    k: &k,
-                };
-                certificate::certify(&pt, &Default::default())
+                let k = ch.solve(&v.f.transpose()).transpose();
+                let ngd::Variables { y, f, sigma, m } = ngd::polish(p, ALPHA, &k, v);
+                let pt = (
+                    certificate::Problem {
+                        a: &p.a,
+                        b: &p.b,
+                        w: &p.w,
+                        alpha: ALPHA,
+                        lambda: LAMBDA,
+                    },
+                    ngdctl::ngd::Variables {
+                        y: y.clone(),
+                        f: f.clone(),
+                        sigma: sigma.clone(),
+                        m: m.clone(),
+                    },
+                    k.clone(),
+                );
+                certificate::evaluate(&pt.0, &pt.1, &pt.2, &Default::default())
                     .map(|c| c.certificate.passed)
                     .unwrap_or(false)
             }
@@ -183,7 +187,10 @@ fn main() {
                 },
             )
             .unwrap();
-            let reg = d.attempts.last().unwrap().settings.static_regularization_constant;
+            let reg = match &d.attempts.last().unwrap().settings {
+                ngd::Step::Solver(cfg) => cfg.static_regularization_constant,
+                ngd::Step::Construction(_) => panic!("{}: no solver point", p.name),
+            };
             let mut times = vec![Vec::new(); VARIANTS.len()];
             let mut last = vec![(String::new(), 0, false); VARIANTS.len()];
             for rep in 0..reps {

@@ -51,9 +51,9 @@ fn record(name: &str, d: &ngd::NgdDesign) {
         json!({
             "certified": c.passed,
             "equality_residual": c.equality_residual,
-            "lmi_min_eig_relative": c.lmi_min_eig_relative,
+            "lmi_min_eig_scaled": c.lmi_min_eig_scaled,
             "spectral_radius": c.spectral_radius,
-            "attempts": d.attempts.iter().map(|a| json!({"settings": a.settings.label, "status": a.status, "iterations": a.iterations, "seconds": a.solve_time})).collect::<Vec<_>>(),
+            "attempts": d.attempts.iter().map(|a| json!({"settings": a.settings.label(), "status": a.status, "iterations": a.iterations, "seconds": a.solve_time})).collect::<Vec<_>>(),
         }),
     );
 }

@@ -120,6 +120,54 @@ pub fn osborne(a: &DMatrix<f64>, row_extra: &[f64]) -> Vec<f64> {
     t
 }
 
+/// A diagonal, power-of-two change of state and input coordinates and noise level.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Scaling {
+    /// Diagonal of T (x = T x̂).
+    pub t: Vec<f64>,
+    /// Diagonal of S (u = S û).
+    pub s_in: Vec<f64>,
+    /// Noise scale s (Ŵ = T⁻¹ W T⁻ᵀ / s).
+    pub noise: f64,
+}
+
+impl Scaling {
+    /// Balances the plant: T equilibrates A's off-diagonal row and column norms together with
+    /// the noise (Osborne's iteration in powers of two, as LAPACK's dgebal, with the noise
+    /// standard deviation √Wᵢᵢ/‖diag W‖∞^½ counted in row i),
+    /// S gives B̂ columns of unit norm, and s gives Ŵ unit largest diagonal entry.
+    pub fn balance(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &DMatrix<f64>) -> Scaling {
+        let (n, m) = (a.nrows(), b.ncols());
+        let w_max = (0..n).map(|i| w[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let noise_rows: Vec<f64> = (0..n).map(|i| (w[(i, i)] / w_max).max(0.0)).collect();
+        let t = osborne(a, &noise_rows);
+        let s_in = (0..m)
+            .map(|j| pow2(1.0 / (0..n).map(|i| (b[(i, j)] / t[i]).powi(2)).sum::<f64>().sqrt()))
+            .collect();
+        let noise = pow2((0..n).map(|i| w[(i, i)] / (t[i] * t[i])).fold(0.0, f64::max));
+        Scaling { t, s_in, noise }
+    }
+
+    /// Whether this scaling changes nothing (then a scaled attempt would repeat an unscaled one).
+    pub fn is_identity(&self) -> bool {
+        self.noise == 1.0 && self.t.iter().chain(&self.s_in).all(|&x| x == 1.0)
+    }
+
+    /// (Â, B̂, Ŵ) = (T⁻¹ A T, T⁻¹ B S, T⁻¹ W T⁻ᵀ / s).
+    pub fn apply(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        w: &DMatrix<f64>,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let t = &self.t;
+        let ah = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] / t[i] * t[j]);
+        let bh = DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / t[i] * self.s_in[j]);
+        let wh = DMatrix::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)] / t[i] / t[j] / self.noise);
+        (ah, bh, wh)
+    }
+}
+
 /// Nearest power of two to x > 0 (1 for anything else).
 pub fn pow2(x: f64) -> f64 {
     if x.is_finite() && x > 0.0 {

@@ -528,7 +528,7 @@ pub const DEFAULT_X0: f64 = 0.1;
 /// The modes of A that (A, B) cannot move, by the Popov–Belevitch–Hautus test: λ is
 /// uncontrollable when σ_min([Â − λI, B̂]) ≤ [`linalg::PBH_TOL`]·max(1, ‖[Â B̂]‖₂), where
 /// Â = T⁻¹AT, B̂ = T⁻¹BS are (A, B) in balanced state and input units
-/// ([`crate::ngd::recovery::Scaling::balance`], exact powers of two). Controllability and the
+/// ([`linalg::Scaling::balance`], exact powers of two). Controllability and the
 /// modes do not depend on the units, but the relative σ_min does: without balancing, a
 /// controllable plant whose states have very different units (e.g. m and μm) is reported
 /// uncontrollable. B̂'s columns are then scaled to the norm of Â (input units are free).
@@ -544,7 +544,7 @@ pub fn uncontrollable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<li
 /// used for observability (the PBH test of (Aᵀ, Q)) by the DARE's weight checks.
 pub(crate) fn pbh_units(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
     let no_noise = DMatrix::zeros(a.nrows(), a.nrows());
-    let (ab, mut bb, _) = crate::ngd::recovery::Scaling::balance(a, b, &no_noise).apply(a, b, &no_noise);
+    let (ab, mut bb, _) = crate::linalg::Scaling::balance(a, b, &no_noise).apply(a, b, &no_noise);
     // Input units are free too: give each column of B̂ the norm of Â (a power of two near
     // it), so that B is not negligible beside a large A merely because of its units.
     let a_norm = ab.norm().max(1.0);

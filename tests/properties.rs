@@ -127,51 +127,111 @@ fn shape() -> impl Strategy<Value = (usize, usize, Family, u64)> {
     (1usize..=16).prop_flat_map(|n| (Just(n), 1..=n, family(), any::<u64>()))
 }
 
-proptest! {
-    #![proptest_config(crate::common::proptest_config(10, 40, 20261213))]
+/// The most designs per family that may end without a certified point although the theory
+/// says Theorem 1 is feasible (every step, solver and fallback, failed), with the reason.
+/// Measured on the fixed seed: the full run (40 designs) has the counts in the comments.
+fn allowed_failures(family: Family) -> usize {
+    match family {
+        // Controllable, well scaled: every design must certify.
+        Family::Generic => 0,
+        // Feasible cases (real uncontrollable modes inside √λ): must certify.
+        Family::Uncontrollable { .. } => 0,
+        // Badly scaled integrator chains with n ≥ 10: Clarabel fails in every configuration
+        // and the eigenvector matrix of the placed poles is beyond the certificate
+        // (κ(Y) ≳ 1e12; docs/solver.md, "Known limits").
+        Family::ScaledChain => SCALED_CHAIN_FAILURES,
+    }
+}
 
-    #[test]
-    fn every_ngd_design_is_certified_or_a_clean_failure(
-        (n, m, family, seed) in shape(),
-        log_alpha in -3.0f64..0.0,
-        lambda in 0.3f64..0.999,
-    ) {
+/// See [`allowed_failures`].
+const SCALED_CHAIN_FAILURES: usize = 2;
+
+/// Every NGD design on a random stabilizable plant either ends certified, with the
+/// certificate re-verified here from Y, F, Σ, M and K alone (tests/support/verify.rs) and
+/// its gain accepted by `certify_gain` at the same α and λ (what `ngdctl certify` runs on
+/// the written gain.csv, whose numbers round-trip exactly), or fails with one line and exit
+/// 5–7; exit 5 only where the theory does not say feasible; and where the theory says
+/// feasible, at most [`allowed_failures`] per family end without a certified design.
+#[test]
+fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
+    let cases = crate::common::proptest_config(10, 40, 20261213).cases as usize;
+    let mut rng = ChaCha8Rng::seed_from_u64(20261213);
+    let mut failures: Vec<(String, String)> = Vec::new();
+    let mut count = std::collections::BTreeMap::<String, (usize, usize)>::new();
+    for _ in 0..cases {
+        let n: usize = rng.gen_range(1..=16);
+        let m: usize = rng.gen_range(1..=n);
+        let family = match rng.gen_range(0..4) {
+            0 | 1 => Family::Generic,
+            2 => Family::Uncontrollable { symmetric: rng.gen() },
+            _ => Family::ScaledChain,
+        };
+        let seed: u64 = rng.gen();
+        let alpha = 10f64.powf(rng.gen_range(-3.0..0.0));
+        let lambda: f64 = rng.gen_range(0.3..0.999);
         let (a, b, w) = plant(n, m, family, seed);
         let p = validated(&a, &b, &w);
-        let params = NgdParams::new(10f64.powf(log_alpha), lambda).unwrap();
-        let opts = ngd::DesignOptions { max_threads: 1, ..Default::default() };
+        let params = NgdParams::new(alpha, lambda).unwrap();
+        let opts = ngd::DesignOptions {
+            max_threads: 1,
+            ..Default::default()
+        };
         let t0 = std::time::Instant::now();
         let result = ngd::design(&p, params, &opts);
+        let case = format!("n = {n:2}, m = {m:2}, {family:?}, seed {seed}, α = {alpha:.3e}, λ = {lambda:.3}");
         eprintln!(
-            "n = {n:2}, m = {m:2}, {family:?}, seed {seed}, α = {:.3e}, λ = {lambda:.3}: {} in {:.2} s",
-            params.alpha,
+            "{case}: {} in {:.2} s",
             match &result {
-                Ok(d) => format!("certified after {} attempts", d.attempts.len()),
+                Ok(d) => format!(
+                    "certified after {} attempts ({})",
+                    d.attempts.len(),
+                    d.attempts.last().unwrap().summary()
+                ),
                 Err(e) => format!("exit {}: {e}", e.exit_code()),
             },
             t0.elapsed().as_secs_f64()
         );
+        let feasible = ngd::feasibility(&p, lambda) == ngd::Feasibility::Feasible;
+        let key = format!("{family:?}").split(' ').next().unwrap().to_string();
+        let entry = count.entry(key).or_default();
+        entry.0 += 1;
         match result {
             Ok(d) => {
-                prop_assert!(d.certificate.passed, "{:?}", d.certificate);
+                assert!(d.certificate.passed, "{case}: {:?}", d.certificate);
                 let v = verify::verify_design(&p, &d);
-                prop_assert!(v.is_ok(), "independent check: {:?}", v);
+                assert!(v.is_ok(), "{case}: independent check: {v:?}");
+                assert!(d.k.iter().all(|x| ngdctl::export::fmt_f64(*x).parse::<f64>() == Ok(*x)));
+                let c = ngd::certify_gain(&p, &d.k, params, &opts);
+                assert!(
+                    c.is_ok(),
+                    "{case}: design's gain refused by certify: {}",
+                    c.unwrap_err()
+                );
             }
             Err(e) => {
                 let msg = e.to_string();
-                prop_assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
-                prop_assert!(matches!(e.exit_code(), 5..=7), "exit {}: {msg}", e.exit_code());
-                // "Infeasible" only where the theory agrees: a controllable plant is feasible
-                // for every λ (docs/theory.md (d)), so there the answer must be exit 6 (the
-                // solver and the fallback failed), never a false claim of infeasibility.
+                assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
+                assert!(matches!(e.exit_code(), 5..=7), "exit {}: {msg}", e.exit_code());
+                // "Infeasible" only where the theory agrees (docs/theory.md (d)).
                 if e.exit_code() == 5 {
-                    prop_assert!(
-                        ngd::feasibility(&p, lambda) != ngd::Feasibility::Feasible,
-                        "{family:?} n = {n}, m = {m}: {msg}"
+                    assert!(!feasible, "{case}: {msg}");
+                }
+                if feasible {
+                    entry.1 += 1;
+                    failures.push((case, msg));
+                    let allowed = allowed_failures(family);
+                    assert!(
+                        entry.1 <= allowed,
+                        "{family:?}: {} feasible designs failed, {allowed} allowed: {failures:#?}",
+                        entry.1
                     );
                 }
             }
         }
+    }
+    eprintln!("family: designs, feasible but not certified");
+    for (family, (n, failed)) in &count {
+        eprintln!("  {family:<16} {n:3} {failed:3}");
     }
 }
 

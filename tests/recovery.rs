@@ -60,10 +60,7 @@ fn fifty_random_plants_all_end_certified() {
     };
     // The reduced run (without NGDCTL_FULL_TESTS=1) designs the plants with n <= 8 only.
     let full = crate::common::full_tests();
-    let cases: Vec<&Value> = cases
-        .iter()
-        .filter(|c| full || c["n"].as_u64().unwrap() <= 8)
-        .collect();
+    let cases: Vec<&Value> = cases.iter().filter(|c| full || c["n"].as_u64().unwrap() <= 8).collect();
     let results: Vec<_> = cases
         .par_iter()
         .map(|c| {
@@ -75,7 +72,10 @@ fn fifty_random_plants_all_end_certified() {
         .collect();
     let mut failures = Vec::new();
     let (mut default_failed, mut balanced, mut constructive) = (0, 0, 0);
-    println!("{:<24} {:>6} {:<16} {:<8} residuals, attempts", "plant", "time", "cvxpy", "rho");
+    println!(
+        "{:<24} {:>6} {:<16} {:<8} residuals, attempts",
+        "plant", "time", "cvxpy", "rho"
+    );
     for (c, (p, d, time)) in cases.iter().zip(&results) {
         let name = c["name"].as_str().unwrap();
         let d = match d {
@@ -105,19 +105,15 @@ fn fifty_random_plants_all_end_certified() {
                 "{name}"
             );
         }
-        if last.settings.balanced {
+        if last.settings.balanced() {
             balanced += 1;
             let s = last.scaling.as_ref().expect("the scaling is recorded");
             assert!(!s.is_identity(), "{name}");
         }
-        if last.status == "Constructed" {
+        if !last.from_solver() {
             constructive += 1;
         }
-        let steps: Vec<String> = d
-            .attempts
-            .iter()
-            .map(|a| format!("{} → {}", a.settings.label, a.status))
-            .collect();
+        let steps: Vec<String> = d.attempts.iter().map(|a| a.summary()).collect();
         println!(
             "{name:<24} {time:>6.2} {:<16} {:<8.6} eq {:.1e} lmi {:.1e} {}",
             c["cvxpy_status"].as_str().unwrap(),
@@ -187,4 +183,28 @@ fn recovery_steps_are_recorded_in_summary_json() {
         .map(|z| z.norm())
         .fold(0.0, f64::max);
     assert!(rho <= 0.99f64.sqrt() + 1e-9, "{rho}");
+}
+
+/// A fallback step that could build no gain (here: an uncontrollable state makes every
+/// eigenvector matrix of the placement singular) is recorded in `attempts` with its reason,
+/// not skipped (docs/solver.md: every step taken is recorded).
+#[test]
+fn fallback_steps_without_a_gain_are_recorded() {
+    let text = "name = \"u\"\nsample_time = 0.01\nA = [[0.5, 0.1], [0.0, 0.3]]\nB = [[1.0], [0.0]]\nW = 0.01\n";
+    let p = ngdctl::plant::validate(ngdctl::plant::parse(text, "u.toml").unwrap(), "u.toml").unwrap();
+    let params = ngdctl::ngd::NgdParams::new(0.018, 0.99).unwrap();
+    let balance = ngdctl::linalg::Scaling::balance(&p.a, &p.b, &p.w);
+    let mut attempts = Vec::new();
+    let d = ngdctl::ngd::construction::fallback(&p, params, &Default::default(), &balance, &mut attempts);
+    assert!(d.is_none());
+    let per_set = if balance.is_identity() { 1 } else { 2 };
+    assert_eq!(attempts.len(), ngdctl::ngd::construction::PLACEMENTS.len() * per_set);
+    for a in &attempts {
+        assert_eq!(a.status, ngdctl::ngd::Status::NotConstructed, "{a:?}");
+        assert!(!a.from_solver() && a.certified.is_none());
+        assert!(
+            a.failure.as_deref().is_some_and(|f| f.contains("no gain was built")),
+            "{a:?}"
+        );
+    }
 }

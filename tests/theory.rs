@@ -74,19 +74,25 @@ fn b_scaling_maps_feasible_points_between_alphas_and_noise_levels() {
     for alpha2 in [1e-4, 0.5, 10.0] {
         let t = alpha2 / 0.01;
         let (y, f, m) = (&d.y * t, &d.f * t, &d.m * (t * t));
-        let pt = certificate::Point {
-            a: &p.a,
-            b: &p.b,
-            w: &p.w,
-            alpha: alpha2,
-            lambda: 0.99,
-            y: &y,
-            f: &f,
-            sigma: &d.sigma,
-            m: &m,
-            k: &d.k,
-        };
-        let c = certificate::certify(&pt, &Default::default()).unwrap().certificate;
+        let pt = (
+            certificate::Problem {
+                a: &p.a,
+                b: &p.b,
+                w: &p.w,
+                alpha: alpha2,
+                lambda: 0.99,
+            },
+            ngdctl::ngd::Variables {
+                y: y.clone(),
+                f: f.clone(),
+                sigma: d.sigma.clone(),
+                m: m.clone(),
+            },
+            d.k.clone(),
+        );
+        let c = certificate::evaluate(&pt.0, &pt.1, &pt.2, &Default::default())
+            .unwrap()
+            .certificate;
         assert!(c.passed, "alpha' {alpha2}: {}", c.failures());
         // α·ρ(ΣP) and so the closed-loop spectrum are invariant.
         assert!((c.alpha_margin - d.certificate.alpha_margin).abs() <= 1e-9);
@@ -94,20 +100,24 @@ fn b_scaling_maps_feasible_points_between_alphas_and_noise_levels() {
     let c = 1e3;
     let w = &p.w * c;
     let (y, f, s, m) = (&d.y * c, &d.f * c, &d.sigma * c, &d.m * c);
-    let pt = certificate::Point {
-        a: &p.a,
-        b: &p.b,
-        w: &w,
-        alpha: 0.01,
-        lambda: 0.99,
-        y: &y,
-        f: &f,
-        sigma: &s,
-        m: &m,
-        k: &d.k,
-    };
+    let pt = (
+        certificate::Problem {
+            a: &p.a,
+            b: &p.b,
+            w: &w,
+            alpha: 0.01,
+            lambda: 0.99,
+        },
+        ngdctl::ngd::Variables {
+            y: y.clone(),
+            f: f.clone(),
+            sigma: s.clone(),
+            m: m.clone(),
+        },
+        d.k.clone(),
+    );
     assert!(
-        certificate::certify(&pt, &Default::default())
+        certificate::evaluate(&pt.0, &pt.1, &pt.2, &Default::default())
             .unwrap()
             .certificate
             .passed
@@ -175,6 +185,42 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
     );
     let k = ackermann(&p.a, &p.b, &[0.5, 0.4, 0.3, 0.2]);
     assert!(ngd::certify_gain(&p, &k, NgdParams::new(0.018, 0.26).unwrap(), &Default::default()).is_ok());
+}
+
+/// (a), through the conic program itself: with the spectrum pre-check of `certify_gain`
+/// bypassed, gains with complex closed-loop poles (the paper's LQR gains) reach the
+/// eigenvector construction and every Clarabel step with F = K Y, and none of them yields a
+/// point the certificate accepts. Likewise a gain with ρ(A+BK) > √λ.
+#[test]
+fn a_the_conic_program_finds_no_point_for_complex_poles() {
+    let p = qube();
+    let bypass = ngd::DesignOptions {
+        spectrum_precheck: false,
+        ..Default::default()
+    };
+    for (q, r) in [(1.0, 1.0), (5000.0, 0.001)] {
+        let k = lqr(&p, q, r);
+        let eig = linalg::eigenvalues(&(&p.a + &p.b * &k)).unwrap();
+        assert!(eig.iter().any(|z| z.im.abs() > 1e-3), "{eig:?}");
+        for alpha in [0.01, 0.5] {
+            let e = ngd::certify_gain(&p, &k, NgdParams::new(alpha, 0.99).unwrap(), &bypass).unwrap_err();
+            assert_eq!(e.exit_code(), 9, "{e}");
+            let msg = e.to_string();
+            assert!(msg.contains("complex eigenvalues"), "{msg}");
+            // The conic program ran: its steps are listed.
+            assert!(
+                msg.contains("neither the construction nor the conic program") && msg.contains("faer →"),
+                "{msg}"
+            );
+        }
+    }
+    let k = lqr(&p, 0.001, 100.0);
+    let e = ngd::certify_gain(&p, &k, NgdParams::new(0.018, 0.99).unwrap(), &bypass).unwrap_err();
+    assert_eq!(e.exit_code(), 9);
+    assert!(
+        e.to_string().contains("exceeds sqrt(lambda)") && e.to_string().contains("faer →"),
+        "{e}"
+    );
 }
 
 /// Ackermann's formula for a single-input plant: the gain K (u = K x) placing the

@@ -25,8 +25,27 @@ pub struct DesignArgs {
     pub verbose_solver: bool,
     /// The conic program solved: `full` is Theorem 1 as printed (Y, Σ, M, F); `reduced`
     /// eliminates Σ and M (same admissible gains, about 2.5x faster, a different point).
-    #[arg(long, value_enum, default_value_t = ngd::Formulation::Full)]
-    pub formulation: ngd::Formulation,
+    #[arg(long, value_enum, default_value_t = FormulationArg::Full)]
+    pub formulation: FormulationArg,
+}
+
+/// `--formulation`: the command line's mirror of [`ngd::Formulation`] (the library type
+/// knows no argument parser).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormulationArg {
+    /// Theorem 1 exactly as printed: Y, Σ, M, F.
+    Full,
+    /// Σ eliminated and M dropped (Σ ⪰ W instead of the two M-blocks); M rebuilt after.
+    Reduced,
+}
+
+impl From<FormulationArg> for ngd::Formulation {
+    fn from(f: FormulationArg) -> Self {
+        match f {
+            FormulationArg::Full => ngd::Formulation::Full,
+            FormulationArg::Reduced => ngd::Formulation::Reduced,
+        }
+    }
 }
 
 /// `--lambda`: a value or `min`.
@@ -48,7 +67,7 @@ fn parse_lambda(s: &str) -> std::result::Result<Lambda, String> {
 pub fn run(args: DesignArgs) -> Result<()> {
     let opts = ngd::DesignOptions {
         verbose: args.verbose_solver,
-        formulation: args.formulation,
+        formulation: args.formulation.into(),
         ..Default::default()
     };
     let (d, bisection) = match args.lambda {
@@ -80,7 +99,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
                 params.lambda, b["lower"], b["upper"], b["solves"]
             );
         }
-        if args.formulation == ngd::Formulation::Full && plant.n() >= REDUCED_HINT_N {
+        if args.formulation == FormulationArg::Full && plant.n() >= REDUCED_HINT_N {
             // Measured in docs/benchmarks.md: 4–5× at n = 16–32, the same admissible gains.
             s += "hint: --formulation reduced solves the same Theorem 1 feasible set about 4x faster at this size (it returns a different point of it; docs/solver.md)\n";
         }
@@ -100,7 +119,6 @@ pub fn default_dir(plant: &Plant, p: NgdParams) -> PathBuf {
 
 /// Files and summary fields of an NGD design.
 pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerResult<'a> {
-    let last = d.attempts.last();
     ControllerResult {
         plant,
         label: default_dir(plant, d.params)
@@ -124,16 +142,35 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
             "alpha": d.params.alpha,
             "lambda": d.params.lambda,
             "status": "certified",
-            "solver": {
-                "name": "Clarabel",
-                "status": last.map(|a| a.status.clone()),
-                "iterations": last.map(|a| a.iterations),
-                "solve_time_s": last.map(|a| a.solve_time),
-                "attempts": d.attempts,
-            },
+            "solver": solver_json(d),
             "certificate": d.certificate,
             "formulation": d.formulation,
             "note": "sigma.csv is the design variable Sigma of Theorem 1, not the closed-loop covariance; stationary_covariance.csv is the true Sigma_inf = (A+BK) Sigma_inf (A+BK)^T + W",
+        }),
+    }
+}
+
+/// summary.json's "solver": Clarabel's status for a solver point; for a constructed one
+/// "none", the method and the pole set (no solver ran).
+fn solver_json(d: &NgdDesign) -> serde_json::Value {
+    let last = d.attempts.last();
+    match last.map(|a| &a.settings) {
+        Some(ngd::Step::Construction(c)) => json!({
+            "name": "none",
+            "method": c.method,
+            "poles": c.poles,
+            "balanced": c.balanced,
+            "status": last.map(|a| a.status),
+            "iterations": last.map(|a| a.iterations),
+            "solve_time_s": last.map(|a| a.solve_time),
+            "attempts": d.attempts,
+        }),
+        _ => json!({
+            "name": "Clarabel",
+            "status": last.map(|a| a.status),
+            "iterations": last.map(|a| a.iterations),
+            "solve_time_s": last.map(|a| a.solve_time),
+            "attempts": d.attempts,
         }),
     }
 }
@@ -157,7 +194,11 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
             ch.value,
             ch.relation,
             ch.limit,
-            if ch.passed { "ok" } else { "FAIL" }
+            match (ch.informative, ch.passed) {
+                (false, _) => "uninformative (limit above 1% of rho)",
+                (true, true) => "ok",
+                (true, false) => "FAIL",
+            }
         );
     }
     s += &format!("  Theorem 2 bound on alpha: 1/rho(Sigma P) = {:.6}\n", c.alpha_bound);
@@ -165,14 +206,42 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
         "  trace Sigma (design) = {:.6}, trace Sigma_inf (true stationary covariance) = {:.6}, ||Sigma - Sigma_inf||/||Sigma_inf|| = {:.3}\n",
         c.trace_sigma, c.trace_stationary, c.sigma_vs_stationary_relative
     );
-    if let Some(a) = last {
+    if let Some(raw) = &c.before_polish {
         s += &format!(
-            "solver: Clarabel ({}), {}, {} iterations, {:.1} ms",
-            a.settings.label,
-            a.status,
-            a.iterations,
-            a.solve_time * 1e3
+            "  before polishing (the point as returned): equality residual {:.3e}, LMI min eigenvalues (scaled) {:.3e}, {:.3e}, {:.3e}, asymmetry {:.1e}\n",
+            raw.equality_residual,
+            raw.lmi_min_eig_scaled[0],
+            raw.lmi_min_eig_scaled[1],
+            raw.lmi_min_eig_scaled[2],
+            raw.asymmetry
         );
+    }
+    s += &format!(
+        "  kappa(Y) = {:.3e} (the eigenvalue-identity limit grows with its square root); ||L^-1 (A+BK) L - (I - 2 alpha L^-1 Sigma L^-T)|| = {:.3e} (Y = L L^T)\n",
+        c.y_condition, c.eigen_identity_basis_error
+    );
+    if let Some(a) = last {
+        s += &match &a.settings {
+            ngd::Step::Construction(con) => format!(
+                "method: {} at poles {} (no solver; docs/theory.md (c)){}, {:.1} ms",
+                con.method,
+                outputs::eigen_list(
+                    &con.poles
+                        .iter()
+                        .map(|&p| nalgebra::Complex::new(p, 0.0))
+                        .collect::<Vec<_>>()
+                ),
+                if con.balanced { ", built in balanced units" } else { "" },
+                a.solve_time * 1e3
+            ),
+            ngd::Step::Solver(cfg) => format!(
+                "solver: Clarabel ({}), {}, {} iterations, {:.1} ms",
+                cfg.label,
+                a.status,
+                a.iterations,
+                a.solve_time * 1e3
+            ),
+        };
         if d.attempts.len() > 1 {
             s += &format!(" (attempt {} of the retry sequence)", d.attempts.len());
         }

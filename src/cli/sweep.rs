@@ -6,7 +6,7 @@ use super::Common;
 use crate::error::{Error, Result};
 use crate::export::{csv, fmt_f64, json, FileSet};
 use crate::grid::{self, Spacing};
-use crate::ngd::sweep::{run_grid, Point};
+use crate::ngd::sweep::{run_grid, GridPoint};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use clap::Args;
 use serde_json::json;
@@ -32,8 +32,8 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = ngd::DEFAULT_LAMBDA, allow_negative_numbers = true)]
     pub lambda: f64,
     /// The conic program solved (see `ngdctl design --help`).
-    #[arg(long, value_enum, default_value_t = ngd::Formulation::Full)]
-    pub formulation: ngd::Formulation,
+    #[arg(long, value_enum, default_value_t = super::design::FormulationArg::Full)]
+    pub formulation: super::design::FormulationArg,
 }
 
 /// Real parts of the closed-loop eigenvalues sorted descending, paired with ΣP's
@@ -46,10 +46,27 @@ fn eigen_pairs(d: &NgdDesign) -> Vec<(nalgebra::Complex<f64>, f64)> {
         .collect()
 }
 
-/// Finite-difference ∂λᵢ/∂α at point j from its certified neighbours (central where both
-/// exist, one-sided at the ends or next to a failed point).
-fn finite_difference(points: &[Point], j: usize, i: usize) -> Option<f64> {
-    let re = |p: &Point| p.outcome.as_ref().ok().map(|d| eigen_pairs(d)[i].0.re);
+/// How a sweep point's design was produced: "clarabel" (a solver point) or "constructive"
+/// (the solver-free pole-placement fallback, whose gain does not depend on α); None for a
+/// failed point.
+fn method(p: &GridPoint) -> Option<&'static str> {
+    let d = p.outcome.as_ref().ok()?;
+    Some(match d.attempts.last().is_some_and(|a| a.from_solver()) {
+        true => "clarabel",
+        false => "constructive",
+    })
+}
+
+/// Finite-difference ∂λᵢ/∂α at point j from its certified neighbours produced by the same
+/// method (central where both exist, one-sided at the ends or next to a failed point or a
+/// point of the other method): a difference between a solver point and a constructed one
+/// would measure the switch of method, not a sensitivity.
+fn finite_difference(points: &[GridPoint], j: usize, i: usize) -> Option<f64> {
+    let kind = method(&points[j])?;
+    let re = |p: &GridPoint| {
+        let d = p.outcome.as_ref().ok()?;
+        (method(p) == Some(kind)).then(|| eigen_pairs(d)[i].0.re)
+    };
     let left = j
         .checked_sub(1)
         .and_then(|l| re(&points[l]).map(|v| (points[l].alpha, v)));
@@ -82,7 +99,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         indicatif::ProgressBar::hidden()
     };
     let t0 = std::time::Instant::now();
-    let points = run_grid(&plant, &alphas, args.lambda, args.formulation, &progress);
+    let points = run_grid(&plant, &alphas, args.lambda, args.formulation.into(), &progress);
     progress.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
 
@@ -107,6 +124,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             opt(d.and_then(|d| d.attempts.last()).map(|a| a.iterations as f64)),
             fmt_f64(p.time),
             message.clone(),
+            method(p).unwrap_or_default().to_string(),
         ]);
         json_rows.push(json!({
             "alpha": p.alpha, "status": p.status(),
@@ -114,6 +132,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             "alpha_bound": c.map(|c| c.alpha_bound), "alpha_margin": c.map(|c| c.alpha_margin),
             "gain_norm": k_norm, "trace_sigma": c.map(|c| c.trace_sigma), "trace_stationary": c.map(|c| c.trace_stationary),
             "solve_time_s": p.time, "message": if message.is_empty() { None } else { Some(&message) },
+            "method": method(p),
             "eigenvalues": d.map(|d| json::eigenvalues(&d.eigenvalues)),
         }));
         if let Some(d) = d {
@@ -145,6 +164,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         "iterations",
         "solve_time_s",
         "message",
+        "method",
     ];
     let eig_header = [
         "alpha",
@@ -196,7 +216,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
 
 /// Eigenvalue loci and ρ(A+BK) against α with Theorem 2's margin and √λ (NaN gaps at
 /// failed points).
-fn figure(points: &[Point], lambda: f64, common: &Common) -> String {
+fn figure(points: &[GridPoint], lambda: f64, common: &Common) -> String {
     let alphas: Vec<f64> = points.iter().map(|p| p.alpha).collect();
     let get = |f: &dyn Fn(&NgdDesign) -> f64| -> Vec<f64> {
         points
@@ -221,10 +241,10 @@ fn figure(points: &[Point], lambda: f64, common: &Common) -> String {
 /// At most this many rows are printed; sweep.csv has all of them.
 const MAX_PRINTED: usize = 60;
 
-fn text(points: &[Point], rows: &[Vec<String>], dir: &std::path::Path, wall: f64) -> String {
+fn text(points: &[GridPoint], rows: &[Vec<String>], dir: &std::path::Path, wall: f64) -> String {
     let mut s = format!(
-        "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10} {:>10} {:>10} {:>8}\n",
-        "alpha", "status", "rho", "a*rho(SP)", "1/rho(SP)", "||K||", "tr Sigma", "tr S_inf", "ms"
+        "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10} {:>10} {:>10} {:>8}  {}\n",
+        "alpha", "status", "rho", "a*rho(SP)", "1/rho(SP)", "||K||", "tr Sigma", "tr S_inf", "ms", "method"
     );
     let step = points.len().div_ceil(MAX_PRINTED).max(1);
     let num = |x: &str| {
@@ -234,7 +254,7 @@ fn text(points: &[Point], rows: &[Vec<String>], dir: &std::path::Path, wall: f64
     };
     for (p, r) in points.iter().zip(rows).step_by(step) {
         s += &format!(
-            "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}\n",
+            "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}  {}\n",
             fmt_f64(p.alpha),
             p.status(),
             num(&r[2]),
@@ -243,7 +263,8 @@ fn text(points: &[Point], rows: &[Vec<String>], dir: &std::path::Path, wall: f64
             r[6].parse::<f64>().unwrap_or(f64::NAN),
             num(&r[7]),
             num(&r[8]),
-            p.time * 1e3
+            p.time * 1e3,
+            method(p).unwrap_or("-")
         );
     }
     if step > 1 {

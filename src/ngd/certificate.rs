@@ -1,26 +1,40 @@
 //! The certificate: every claim about an NGD design re-checked by our own code from the
-//! returned Y, F, Σ, M, independent of the solver's report.
+//! point (Y, F, Σ, M) and the gain K, on the original plant data, independent of how the
+//! point was found. [`evaluate`] computes it; [`super::certify`] polishes a point first.
 
+use super::Variables;
 use crate::error::Result;
 use crate::linalg;
 use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
 
-/// Tolerances of the certificate. Scale-free: residuals and eigenvalues are relative.
+/// Tolerances of the certificate, shared by `design` and `certify` (one set, defined once).
+/// Scale-free: residuals and eigenvalues are relative.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Tolerances {
     /// ‖AY + BF − Y + 2αΣ‖_F / (‖A‖‖Y‖ + ‖B‖‖F‖ + ‖Y‖ + 2α‖Σ‖) (Frobenius norms).
     pub equality: f64,
-    /// λ_min(block) ≥ −lmi·‖block‖₂ for each of the three LMIs.
+    /// λ_min(D^-½·block·D^-½) ≥ −lmi for each of the three LMIs, D = the block's diagonal
+    /// (see [`scaled_min_eigenvalue`]).
     pub lmi: f64,
     /// ρ(A + BK) ≤ √λ + spectral_radius.
     pub spectral_radius: f64,
+    /// max |Im λᵢ(A + BK)| ≤ imaginary·max(1, ρ(A + BK)).
+    pub imaginary: f64,
     /// max |λᵢ(A+BK) − (1 − 2α λᵢ(ΣP))| ≤ eigen_identity + rounding, where rounding is
     /// the Bauer–Fike bound on the eigenvalue error of A+BK from floating point,
     /// `eigen_rounding_factor`·ε·√κ₂(Y)·max(1, ‖A+BK‖₂) (A+BK's eigenvector matrix
     /// Y^½Q has condition number √κ₂(Y)).
     pub eigen_identity: f64,
+    /// See [`Tolerances::eigen_identity`].
     pub eigen_rounding_factor: f64,
+    /// The eigenvalue-identity check is reported as uninformative (it could not fail for
+    /// any error that matters) when its limit exceeds this fraction of ρ(A+BK).
+    pub informative_fraction: f64,
+    /// max over Y, Σ, M of ‖X − Xᵀ‖_F / ‖X‖_F, before anything is symmetrised.
+    pub symmetry: f64,
+    /// ‖F − KY‖_F / (‖K‖_F ‖Y‖_F).
+    pub gain_consistency: f64,
 }
 
 impl Default for Tolerances {
@@ -29,43 +43,165 @@ impl Default for Tolerances {
             equality: 1e-9,
             lmi: 1e-9,
             spectral_radius: 1e-9,
+            imaginary: 1e-9,
             eigen_identity: 1e-8,
             eigen_rounding_factor: 1e3,
+            informative_fraction: 1e-2,
+            symmetry: 1e-12,
+            gain_consistency: 1e-9,
         }
+    }
+}
+
+impl Tolerances {
+    /// Why no NGD point can exist for a closed loop with these eigenvalues (docs/theory.md
+    /// (a)): a complex eigenvalue or ρ beyond √λ, judged with the same thresholds as the
+    /// certificate's checks. None when the spectrum is admissible.
+    pub fn spectrum_reason(&self, eigenvalues: &[Complex<f64>], lambda: f64) -> Option<String> {
+        let rho = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let max_im = eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
+        if max_im > self.imaginary * rho.max(1.0) {
+            let z = eigenvalues
+                .iter()
+                .find(|z| z.im.abs() == max_im)
+                .copied()
+                .unwrap_or_default();
+            Some(format!(
+                "A+BK has complex eigenvalues ({}), but every NGD closed loop I − 2αΣP is self-adjoint in the P inner product and so has a real spectrum",
+                crate::plant::format_complex(z)
+            ))
+        } else if rho > lambda.sqrt() + self.spectral_radius {
+            Some(format!(
+                "rho(A+BK) = {rho:.6} exceeds sqrt(lambda) = {:.6}",
+                lambda.sqrt()
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+/// How a check's value is compared with its limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Relation {
+    /// value ≤ limit.
+    #[serde(rename = "≤")]
+    AtMost,
+    /// value ≥ limit.
+    #[serde(rename = "≥")]
+    AtLeast,
+    /// value < limit.
+    #[serde(rename = "<")]
+    Below,
+    /// value > limit.
+    #[serde(rename = ">")]
+    Above,
+}
+
+impl Relation {
+    /// Whether `value` stands in this relation to `limit` (false for NaN).
+    pub fn holds(self, value: f64, limit: f64) -> bool {
+        match self {
+            Relation::AtMost => value <= limit,
+            Relation::AtLeast => value >= limit,
+            Relation::Below => value < limit,
+            Relation::Above => value > limit,
+        }
+    }
+}
+
+impl std::fmt::Display for Relation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Relation::AtMost => "≤",
+            Relation::AtLeast => "≥",
+            Relation::Below => "<",
+            Relation::Above => ">",
+        })
     }
 }
 
 /// One named check: `value` compared with `limit`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Check {
+    /// What is checked.
     pub name: &'static str,
+    /// The computed value.
     pub value: f64,
+    /// The limit it is held to.
     pub limit: f64,
-    /// "≤" or "≥" or "<".
-    pub relation: &'static str,
+    /// How value and limit are compared.
+    pub relation: Relation,
+    /// Whether the check passed (an uninformative check does not fail the certificate).
     pub passed: bool,
+    /// False when the limit is so loose that the comparison could not have failed for any
+    /// error that matters (see [`Tolerances::informative_fraction`]); reported as such,
+    /// never as "ok".
+    pub informative: bool,
+}
+
+impl Check {
+    fn new(name: &'static str, value: f64, relation: Relation, limit: f64) -> Check {
+        Check {
+            name,
+            value,
+            limit,
+            relation,
+            passed: relation.holds(value, limit),
+            informative: true,
+        }
+    }
+}
+
+/// The residuals of Theorem 1 at a point, before any polishing or symmetrisation.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Residuals {
+    /// Relative residual of A Y + B F = Y − 2αΣ (as [`Tolerances::equality`]).
+    pub equality_residual: f64,
+    /// λ_min(D^-½·block·D^-½) of the three LMI blocks (as [`Tolerances::lmi`]).
+    pub lmi_min_eig_scaled: [f64; 3],
+    /// max over Y, Σ, M of ‖X − Xᵀ‖_F / ‖X‖_F.
+    pub asymmetry: f64,
 }
 
 /// Everything the certificate computed.
 #[derive(Debug, Clone, Serialize)]
 pub struct Certificate {
+    /// Whether every check passed.
     pub passed: bool,
+    /// The checks, in order.
     pub checks: Vec<Check>,
-    /// Relative residual of A Y + B F = Y − 2αΣ.
+    /// Relative residual of A Y + B F = Y − 2αΣ at the certified (polished) point.
     pub equality_residual: f64,
-    /// λ_min / ‖·‖₂ of [[λY, Z],[Z, Y]], [[Σ−W, Z],[Z, M]], [[M, Y],[Y, Σ]].
-    pub lmi_min_eig_relative: [f64; 3],
+    /// λ_min(D^-½·block·D^-½) of [[λY, Z],[Z, Y]], [[Σ−W, Z],[Z, M]], [[M, Y],[Y, Σ]], D the
+    /// block's diagonal: each block judged in its own units, so a large ‖M‖ cannot hide a
+    /// violation in Σ − W.
+    pub lmi_min_eig_scaled: [f64; 3],
     /// λ_min of the same blocks, unscaled.
     pub lmi_min_eig: [f64; 3],
+    /// The same residuals at the point before polishing (the solver's or the
+    /// construction's point as returned); None when the certificate was computed on a
+    /// point given as it is.
+    pub before_polish: Option<Residuals>,
+    /// max over Y, Σ, M of ‖X − Xᵀ‖_F / ‖X‖_F of the certified point.
+    pub asymmetry: f64,
+    /// ‖F − KY‖_F / (‖K‖_F ‖Y‖_F) of the certified point.
+    pub gain_consistency: f64,
     /// λ_min(Y): Y (and so P = Y⁻¹) must be positive definite.
     pub y_min_eig: f64,
+    /// ρ(A + BK).
     pub spectral_radius: f64,
+    /// √λ.
     pub sqrt_lambda: f64,
     /// max |Im λᵢ(A+BK)|: zero in exact arithmetic (A+BK is P-self-adjoint).
     pub max_imag_closed_loop: f64,
+    /// ‖L⁻¹(A+BK)L − (I − 2α L⁻¹ΣL⁻ᵀ)‖₂ with Y = LLᵀ: how far A+BK is from I − 2αΣP in
+    /// the basis where the right side is symmetric, i.e. ‖P^½-weighted residual‖, which is
+    /// about κ(Y) times the relative equality residual; reported, not checked.
+    pub eigen_identity_basis_error: f64,
     /// max |λᵢ(A+BK) − (1 − 2α λᵢ(ΣP))| after sorting both.
     pub eigen_identity_error: f64,
-    /// The tolerance it was held to (see [`Tolerances::eigen_identity`]).
+    /// The limit it was held to (see [`Tolerances::eigen_identity`]); it grows with √κ(Y).
     pub eigen_identity_limit: f64,
     /// κ₂(Y) = λ_max(Y)/λ_min(Y).
     pub y_condition: f64,
@@ -81,86 +217,135 @@ pub struct Certificate {
     pub sigma_vs_stationary_relative: f64,
     /// λ_min(Σ − Σ∞): the LMIs do not force Σ ⪰ Σ∞; reported, not checked.
     pub sigma_minus_stationary_min_eig: f64,
+    /// trace Σ (the design variable).
     pub trace_sigma: f64,
+    /// trace Σ∞ (the true stationary covariance).
     pub trace_stationary: f64,
 }
 
-/// Inputs to [`certify`]: the plant, the parameters and the returned point.
-pub struct Point<'a> {
+/// The data a point is judged against: the plant's A, B, W and the parameters.
+pub struct Problem<'a> {
+    /// A (n×n).
     pub a: &'a DMatrix<f64>,
+    /// B (n×m).
     pub b: &'a DMatrix<f64>,
+    /// W (n×n).
     pub w: &'a DMatrix<f64>,
+    /// α.
     pub alpha: f64,
+    /// λ.
     pub lambda: f64,
-    pub y: &'a DMatrix<f64>,
-    pub f: &'a DMatrix<f64>,
-    pub sigma: &'a DMatrix<f64>,
-    pub m: &'a DMatrix<f64>,
-    pub k: &'a DMatrix<f64>,
 }
 
-/// Derived quantities of a certified design (also used by `certify`).
-pub struct Certified {
+/// The certificate and the quantities derived on the way.
+pub struct Evaluation {
+    /// The certificate.
     pub certificate: Certificate,
+    /// A + BK.
     pub closed_loop: DMatrix<f64>,
+    /// Eigenvalues of A + BK.
     pub eigenvalues: Vec<Complex<f64>>,
+    /// Σ∞ (NaN when A + BK is not stable).
     pub stationary_covariance: DMatrix<f64>,
 }
 
-/// Checks Theorem 1's constraints, ρ(A+BK) ≤ √λ, eig(A+BK) = 1 − 2α eig(ΣP),
-/// Theorem 2's α < 1/ρ(ΣP), and computes the true stationary covariance Σ∞.
-/// Numerical failures inside (e.g. an unstable closed loop for Σ∞) fail the certificate.
-pub fn certify(pt: &Point, tol: &Tolerances) -> Result<Certified> {
-    let n = pt.a.nrows();
-    let (a, b, y, f, s, m, w) = (pt.a, pt.b, pt.y, pt.f, pt.sigma, pt.m, pt.w);
-    let fro = |x: &DMatrix<f64>| x.norm();
-    let resid = a * y + b * f - y + s * (2.0 * pt.alpha);
-    let scale = fro(a) * fro(y) + fro(b) * fro(f) + fro(y) + 2.0 * pt.alpha * fro(s);
-    let equality_residual = fro(&resid) / scale.max(f64::MIN_POSITIVE);
+/// λ_min(D^-½ X D^-½), D = diag(X) (each entry floored at 1e-300·max diag, so a zero or
+/// negative diagonal entry shows as a large negative value): the minimum eigenvalue of the
+/// block in the units that give it a unit diagonal. Invariant under X → TXTᵀ for diagonal
+/// T (a change of units, e.g. the balancing); the scaled block has a unit diagonal (its
+/// eigenvalues sum to its size), so a fixed tolerance means the same for every block.
+pub fn scaled_min_eigenvalue(x: &DMatrix<f64>) -> Result<f64> {
+    let n = x.nrows();
+    let dmax = (0..n).map(|i| x[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let d: Vec<f64> = (0..n).map(|i| 1.0 / x[(i, i)].max(1e-300 * dmax).sqrt()).collect();
+    let scaled = DMatrix::from_fn(n, n, |i, j| x[(i, j)] * d[i] * d[j]);
+    linalg::min_eigenvalue_sym(&scaled)
+}
 
-    let z = y - s * (2.0 * pt.alpha);
-    let blocks = [
-        linalg::block2(&(y * pt.lambda), &z, &z, y),
-        linalg::block2(&(s - w), &z, &z, m),
-        linalg::block2(m, y, y, s),
-    ];
-    let mut lmi_min_eig = [0.0; 3];
-    let mut lmi_rel = [0.0; 3];
-    for (i, blk) in blocks.iter().enumerate() {
-        let ev = linalg::sym_eigenvalues(blk)?;
-        let lo = ev[0];
-        let hi = ev.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
-        lmi_min_eig[i] = lo;
-        lmi_rel[i] = lo / hi.max(f64::MIN_POSITIVE);
+/// max over the matrices of ‖X − Xᵀ‖_F / ‖X‖_F (0 for zero matrices).
+fn asymmetry(xs: &[&DMatrix<f64>]) -> f64 {
+    xs.iter()
+        .map(|x| (*x - x.transpose()).norm() / x.norm().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max)
+}
+
+/// The three LMI blocks of Theorem 1 at a point.
+fn blocks(pb: &Problem, v: &Variables) -> [DMatrix<f64>; 3] {
+    let z = &v.y - &v.sigma * (2.0 * pb.alpha);
+    [
+        linalg::block2(&(&v.y * pb.lambda), &z, &z, &v.y),
+        linalg::block2(&(&v.sigma - pb.w), &z, &z, &v.m),
+        linalg::block2(&v.m, &v.y, &v.y, &v.sigma),
+    ]
+}
+
+/// The equality residual, scaled LMI minimum eigenvalues and asymmetry of a point as it is.
+pub fn residuals(pb: &Problem, v: &Variables) -> Result<Residuals> {
+    let fro = |x: &DMatrix<f64>| x.norm();
+    let (a, b) = (pb.a, pb.b);
+    let resid = a * &v.y + b * &v.f - &v.y + &v.sigma * (2.0 * pb.alpha);
+    let scale = fro(a) * fro(&v.y) + fro(b) * fro(&v.f) + fro(&v.y) + 2.0 * pb.alpha * fro(&v.sigma);
+    let mut lmi = [0.0; 3];
+    for (slot, blk) in lmi.iter_mut().zip(blocks(pb, v)) {
+        *slot = scaled_min_eigenvalue(&blk)?;
     }
-    let y_eigs = linalg::sym_eigenvalues(y)?;
+    Ok(Residuals {
+        equality_residual: fro(&resid) / scale.max(f64::MIN_POSITIVE),
+        lmi_min_eig_scaled: lmi,
+        asymmetry: asymmetry(&[&v.y, &v.sigma, &v.m]),
+    })
+}
+
+/// Eigenvalues of ΣP (as L⁻¹ΣL⁻ᵀ, Y = LLᵀ, ascending) and the symmetric-basis error
+/// ‖L⁻¹ A_cl L − (I − 2α L⁻¹ΣL⁻ᵀ)‖₂; NaN where Y has no Cholesky factor.
+fn symmetric_basis(y: &DMatrix<f64>, sigma: &DMatrix<f64>, acl: &DMatrix<f64>, alpha: f64) -> Result<(Vec<f64>, f64)> {
+    let n = y.nrows();
+    let nan = Ok((vec![f64::NAN; n], f64::NAN));
+    let Some(ch) = nalgebra::Cholesky::new(linalg::symmetrize(y)) else {
+        return nan;
+    };
+    let l = ch.l();
+    let Some(li) = l.clone().try_inverse() else {
+        return nan;
+    };
+    let sym = &li * sigma * li.transpose();
+    if !linalg::all_finite(&sym) {
+        return nan;
+    }
+    let diff = &li * acl * &l - (DMatrix::identity(n, n) - &sym * (2.0 * alpha));
+    let err = if linalg::all_finite(&diff) {
+        linalg::norm2(&diff)?
+    } else {
+        f64::NAN
+    };
+    Ok((linalg::sym_eigenvalues(&sym)?.iter().copied().collect(), err))
+}
+
+/// Checks Theorem 1's constraints on the point as given (asymmetry included), F = KY,
+/// ρ(A+BK) ≤ √λ with a real spectrum, the identity A+BK = I − 2αΣP in the symmetric basis,
+/// Theorem 2's α < 1/ρ(ΣP), and computes the true stationary covariance Σ∞. Numerical
+/// failures inside (e.g. an unstable closed loop for Σ∞) fail the certificate.
+pub fn evaluate(pb: &Problem, v: &Variables, k: &DMatrix<f64>, tol: &Tolerances) -> Result<Evaluation> {
+    let n = pb.a.nrows();
+    let (s, w) = (&v.sigma, pb.w);
+    let raw = residuals(pb, v)?;
+    let mut lmi_min_eig = [0.0; 3];
+    for (slot, blk) in lmi_min_eig.iter_mut().zip(blocks(pb, v)) {
+        *slot = linalg::min_eigenvalue_sym(&blk)?;
+    }
+    let gain_consistency = (&v.f - k * &v.y).norm() / (k.norm() * v.y.norm()).max(f64::MIN_POSITIVE);
+    let y_eigs = linalg::sym_eigenvalues(&v.y)?;
     let y_min_eig = y_eigs[0];
     let y_condition = y_eigs[n - 1] / y_min_eig;
 
-    let closed_loop = a + b * pt.k;
+    let closed_loop = pb.a + pb.b * k;
     let eigenvalues = linalg::eigenvalues(&closed_loop)?;
     let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
     let max_imag = eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
 
-    // ΣP is similar to L⁻¹ Σ L⁻ᵀ with Y = L Lᵀ (P = Y⁻¹), a symmetric matrix.
-    let sigma_p = match nalgebra::Cholesky::new(linalg::symmetrize(y)) {
-        Some(ch) => {
-            let l = ch.l();
-            let li = l
-                .clone()
-                .try_inverse()
-                .unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN));
-            let sym = &li * s * li.transpose();
-            if linalg::all_finite(&sym) {
-                linalg::sym_eigenvalues(&sym)?.iter().copied().collect()
-            } else {
-                vec![f64::NAN; n]
-            }
-        }
-        None => vec![f64::NAN; n],
-    };
+    let (sigma_p, basis_error) = symmetric_basis(&v.y, s, &closed_loop, pb.alpha)?;
     let rho_sigma_p = sigma_p.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
-    let mut predicted: Vec<f64> = sigma_p.iter().map(|mu| 1.0 - 2.0 * pt.alpha * mu).collect();
+    let mut predicted: Vec<f64> = sigma_p.iter().map(|mu| 1.0 - 2.0 * pb.alpha * mu).collect();
     predicted.sort_by(f64::total_cmp);
     let mut actual = eigenvalues.clone();
     actual.sort_by(|p, q| p.re.total_cmp(&q.re).then(p.im.total_cmp(&q.im)));
@@ -171,7 +356,7 @@ pub fn certify(pt: &Point, tol: &Tolerances) -> Result<Certified> {
         .fold(0.0, f64::max);
 
     let stationary = linalg::dlyap(&closed_loop, w).unwrap_or_else(|_| DMatrix::from_element(n, n, f64::NAN));
-    let sigma_vs = fro(&(s - &stationary)) / fro(&stationary);
+    let sigma_vs = (s - &stationary).norm() / stationary.norm();
     let sigma_minus_min = if linalg::all_finite(&stationary) {
         linalg::min_eigenvalue_sym(&(s - &stationary))?
     } else {
@@ -180,79 +365,84 @@ pub fn certify(pt: &Point, tol: &Tolerances) -> Result<Certified> {
 
     let eigen_identity_limit = tol.eigen_identity
         + tol.eigen_rounding_factor * linalg::EPS * y_condition.abs().sqrt() * linalg::norm2(&closed_loop)?.max(1.0);
-    let sqrt_lambda = pt.lambda.sqrt();
-    let alpha_margin = pt.alpha * rho_sigma_p;
-    let le = |name, value: f64, limit: f64| Check {
-        name,
-        value,
-        limit,
-        relation: "≤",
-        passed: value <= limit,
-    };
-    let ge = |name, value: f64, limit: f64| Check {
-        name,
-        value,
-        limit,
-        relation: "≥",
-        passed: value >= limit,
-    };
-    let checks = vec![
-        le("equality residual (relative)", equality_residual, tol.equality),
-        ge(
-            "LMI 1 [[λY, Z], [Z, Y]] min eigenvalue (relative)",
-            lmi_rel[0],
+    let mut eigen_check = Check::new(
+        "eig(A+BK) = 1 - 2 alpha eig(Sigma P): max error",
+        eigen_identity_error,
+        Relation::AtMost,
+        eigen_identity_limit,
+    );
+    // A limit beyond a fraction of the eigenvalues it guards cannot tell a right spectrum
+    // from a wrong one: say so (κ(Y) and the basis error are reported beside it).
+    if eigen_identity_limit.is_nan() || eigen_identity_limit > tol.informative_fraction * spectral_radius {
+        eigen_check.informative = false;
+    }
+    let sqrt_lambda = pb.lambda.sqrt();
+    let alpha_margin = pb.alpha * rho_sigma_p;
+    use Relation::*;
+    let [l1, l2, l3] = raw.lmi_min_eig_scaled;
+    let mut checks = vec![
+        Check::new(
+            "equality residual (relative)",
+            raw.equality_residual,
+            AtMost,
+            tol.equality,
+        ),
+        Check::new("LMI 1 [[λY, Z], [Z, Y]] min eigenvalue (scaled)", l1, AtLeast, -tol.lmi),
+        Check::new(
+            "LMI 2 [[Σ−W, Z], [Z, M]] min eigenvalue (scaled)",
+            l2,
+            AtLeast,
             -tol.lmi,
         ),
-        ge(
-            "LMI 2 [[Σ−W, Z], [Z, M]] min eigenvalue (relative)",
-            lmi_rel[1],
-            -tol.lmi,
+        Check::new("LMI 3 [[M, Y], [Y, Σ]] min eigenvalue (scaled)", l3, AtLeast, -tol.lmi),
+        Check::new(
+            "Y, Sigma, M symmetric: max ||X - X^T||/||X||",
+            raw.asymmetry,
+            AtMost,
+            tol.symmetry,
         ),
-        ge("LMI 3 [[M, Y], [Y, Σ]] min eigenvalue (relative)", lmi_rel[2], -tol.lmi),
-        Check {
-            name: "Y positive definite: min eigenvalue",
-            value: y_min_eig,
-            limit: 0.0,
-            relation: ">",
-            passed: y_min_eig > 0.0,
-        },
-        le(
+        Check::new(
+            "F = K Y: ||F - K Y||/(||K|| ||Y||)",
+            gain_consistency,
+            AtMost,
+            tol.gain_consistency,
+        ),
+        Check::new("Y positive definite: min eigenvalue", y_min_eig, Above, 0.0),
+        Check::new(
             "spectral radius of A+BK vs sqrt(lambda)",
             spectral_radius,
+            AtMost,
             sqrt_lambda + tol.spectral_radius,
         ),
-        le(
-            "eig(A+BK) = 1 - 2 alpha eig(Sigma P): max error",
-            eigen_identity_error,
-            eigen_identity_limit,
+        Check::new(
+            "real spectrum: max |Im eig(A+BK)|",
+            max_imag,
+            AtMost,
+            tol.imaginary * spectral_radius.max(1.0),
         ),
-        Check {
-            name: "Theorem 2: alpha * rho(Sigma P)",
-            value: alpha_margin,
-            limit: 1.0,
-            relation: "<",
-            passed: alpha_margin < 1.0,
-        },
-        Check {
-            name: "stationary covariance exists (rho < 1)",
-            value: spectral_radius,
-            limit: 1.0,
-            relation: "<",
-            passed: spectral_radius < 1.0 && linalg::all_finite(&stationary),
-        },
+        eigen_check,
+        Check::new("Theorem 2: alpha * rho(Sigma P)", alpha_margin, Below, 1.0),
+        Check::new("stationary covariance exists (rho < 1)", spectral_radius, Below, 1.0),
     ];
+    if let Some(last) = checks.last_mut() {
+        last.passed &= linalg::all_finite(&stationary);
+    }
     let passed = checks.iter().all(|c| c.passed);
-    Ok(Certified {
+    Ok(Evaluation {
         certificate: Certificate {
             passed,
             checks,
-            equality_residual,
-            lmi_min_eig_relative: lmi_rel,
+            equality_residual: raw.equality_residual,
+            lmi_min_eig_scaled: raw.lmi_min_eig_scaled,
             lmi_min_eig,
+            before_polish: None,
+            asymmetry: raw.asymmetry,
+            gain_consistency,
             y_min_eig,
             spectral_radius,
             sqrt_lambda,
             max_imag_closed_loop: max_imag,
+            eigen_identity_basis_error: basis_error,
             eigen_identity_error,
             eigen_identity_limit,
             y_condition,

@@ -9,20 +9,38 @@
 //! then K = F Y⁻¹ (u = K x), P = Y⁻¹ and A + BK = I − 2αΣP. Solved with Clarabel, then
 //! certified by [`certificate::certify`].
 
+pub mod attempt;
 pub mod certificate;
+pub mod construction;
+pub mod polish;
 pub mod recovery;
 pub mod sdp;
+pub mod solve;
 pub mod sweep;
 
+pub use attempt::{retry_sequence, Attempt, Construction, SolverConfig, Status, Step};
+pub use polish::polish;
 pub use sdp::Formulation;
+pub use solve::solve;
 
 use crate::error::{Error, Result};
 use crate::plant::Plant;
-use certificate::{Certificate, Point, Tolerances};
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
+use certificate::{Certificate, Problem, Tolerances};
 use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
-use std::time::Instant;
+
+/// The variables (Y, F, Σ, M) of Theorem 1: Y, Σ, M n×n symmetric, F m×n.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variables {
+    /// Y = P⁻¹.
+    pub y: DMatrix<f64>,
+    /// F = K Y.
+    pub f: DMatrix<f64>,
+    /// Σ (the design variable, not the closed-loop covariance).
+    pub sigma: DMatrix<f64>,
+    /// M.
+    pub m: DMatrix<f64>,
+}
 
 /// Design parameters: step size α > 0 and contraction rate 0 < λ < 1.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -51,64 +69,6 @@ impl NgdParams {
     }
 }
 
-/// One solver configuration of the retry sequence.
-#[derive(Debug, Clone, Serialize)]
-pub struct SolverConfig {
-    pub label: &'static str,
-    pub direct_solve_method: &'static str,
-    pub static_regularization_constant: f64,
-    pub max_iter: u32,
-    /// Whether the data is rescaled first ([`recovery::Scaling::balance`], exact).
-    pub balanced: bool,
-}
-
-/// The documented retry sequence (docs/solver.md): Clarabel's defaults with the faer
-/// solver, the same on balanced data, then larger static regularisation (which cures
-/// NumericalError at the first iteration), qdldl, and regularisation on balanced data. A
-/// balanced step whose scaling is the identity is skipped. After the sequence, [`design`]
-/// tries solver-free points from [`recovery::placement_gain`].
-pub fn retry_sequence() -> Vec<SolverConfig> {
-    let cfg = |label, direct_solve_method, static_regularization_constant, max_iter, balanced| SolverConfig {
-        label,
-        direct_solve_method,
-        static_regularization_constant,
-        max_iter,
-        balanced,
-    };
-    vec![
-        cfg("faer", "faer", 1e-8, 200, false),
-        cfg("faer, balanced data", "faer", 1e-8, 200, true),
-        cfg("faer, static regularization 1e-6", "faer", 1e-6, 400, false),
-        cfg("faer, static regularization 1e-4", "faer", 1e-4, 400, false),
-        cfg("qdldl, static regularization 1e-6", "qdldl", 1e-6, 400, false),
-        cfg(
-            "faer, balanced data, static regularization 1e-6",
-            "faer",
-            1e-6,
-            400,
-            true,
-        ),
-    ]
-}
-
-/// What one attempt produced.
-#[derive(Debug, Clone, Serialize)]
-pub struct Attempt {
-    pub settings: SolverConfig,
-    /// Clarabel's status, e.g. "Solved", "PrimalInfeasible", "NumericalError".
-    pub status: String,
-    pub iterations: u32,
-    /// Wall time of building + solving, seconds.
-    pub solve_time: f64,
-    /// Whether our certificate accepted the point (None when no point was returned).
-    pub certified: Option<bool>,
-    /// The failed checks when the certificate rejected the point.
-    pub failure: Option<String>,
-    /// The exact rescaling the solver saw, for a balanced step (the point was mapped back
-    /// before certification on the original data).
-    pub scaling: Option<recovery::Scaling>,
-}
-
 /// A certified NGD design.
 #[derive(Debug, Clone)]
 pub struct NgdDesign {
@@ -133,8 +93,8 @@ pub struct NgdDesign {
     pub formulation: Formulation,
 }
 
-/// Options for [`design`].
-#[derive(Debug, Clone, Default)]
+/// Options for [`design`] and [`certify_gain`].
+#[derive(Debug, Clone)]
 pub struct DesignOptions {
     pub tolerances: Tolerances,
     /// Print Clarabel's iteration log (to stderr).
@@ -154,6 +114,28 @@ pub struct DesignOptions {
     /// it off, [`design`] and [`certify_gain`] walk the sequence again with it on (the design
     /// then lists the attempts of that second pass).
     pub iterative_refinement: Option<bool>,
+    /// Whether a design may end with the solver-free pole-placement fallback
+    /// ([`construction::fallback`]) when no solver point certifies (default true; false
+    /// shows what Clarabel alone reaches).
+    pub fallback: bool,
+    /// Whether [`certify_gain`] rejects a gain by its closed-loop spectrum before any
+    /// point is sought (default true; false hands every gain to the construction and the
+    /// conic program, to show that they find no certifiable point either).
+    pub spectrum_precheck: bool,
+}
+
+impl Default for DesignOptions {
+    fn default() -> Self {
+        DesignOptions {
+            tolerances: Tolerances::default(),
+            verbose: false,
+            max_threads: 0,
+            formulation: Formulation::Full,
+            iterative_refinement: None,
+            fallback: true,
+            spectrum_precheck: true,
+        }
+    }
 }
 
 impl DesignOptions {
@@ -172,9 +154,9 @@ pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<
     solve_refined(plant, params, opts, None)
 }
 
-/// [`solve`]; when that finds no certified solver point with iterative refinement off
+/// [`synthesize`]; when that finds no certified solver point with iterative refinement off
 /// (SolverFailed or CertificateFailed, or only the solver-free fallback point; Clarabel's
-/// infeasibility certificates do not depend on it), [`solve`] again with it on, keeping the
+/// infeasibility certificates do not depend on it), [`synthesize`] again with it on, keeping the
 /// first result unless the second pass has a certified solver point.
 fn solve_refined(
     plant: &Plant,
@@ -182,9 +164,9 @@ fn solve_refined(
     opts: &DesignOptions,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> Result<NgdDesign> {
-    let from_solver = |d: &NgdDesign| d.attempts.last().is_some_and(|a| a.status != "Constructed");
+    let from_solver = |d: &NgdDesign| d.attempts.last().is_some_and(Attempt::from_solver);
     let refined = || {
-        solve(
+        synthesize(
             plant,
             params,
             &DesignOptions {
@@ -194,7 +176,7 @@ fn solve_refined(
             fixed_gain,
         )
     };
-    match solve(plant, params, opts, fixed_gain) {
+    match synthesize(plant, params, opts, fixed_gain) {
         Err(Error::SolverFailed(_) | Error::CertificateFailed(_)) if !opts.refinement() => refined(),
         Ok(d) if !opts.refinement() && !from_solver(&d) => match refined() {
             Ok(d2) if from_solver(&d2) => Ok(d2),
@@ -222,41 +204,28 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
     let acl = &plant.a + &plant.b * k;
     let eigs = crate::linalg::eigenvalues(&acl)?;
     let rho = eigs.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    let max_im = eigs.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
-    let structural = if max_im > 1e-9 * rho.max(1.0) {
-        let z = eigs.iter().find(|z| z.im.abs() == max_im).copied().unwrap_or_default();
-        Some(format!(
-            "A+BK has complex eigenvalues ({}), but every NGD closed loop I − 2αΣP is self-adjoint in the P inner product and so has a real spectrum",
-            crate::plant::format_complex(z)
-        ))
-    } else if rho > params.lambda.sqrt() {
-        Some(format!(
-            "rho(A+BK) = {rho:.6} exceeds sqrt(lambda) = {:.6}",
-            params.lambda.sqrt()
-        ))
-    } else {
-        None
-    };
-    if let Some(reason) = structural {
-        return Err(Error::NotRepresentable(reason));
+    let structural = opts.tolerances.spectrum_reason(&eigs, params.lambda);
+    if let (Some(reason), true) = (&structural, opts.spectrum_precheck) {
+        return Err(Error::NotRepresentable(reason.clone()));
     }
     // First the solver-free construction; the certificate judges it like any other point.
-    if let Some(Ok(d)) = constructive(
-        plant,
-        k,
-        params,
-        "constructive (eigenvector basis, no solver)",
-        &opts.tolerances,
-        None,
-    )
-    .map(|(_, d)| d)
-    {
+    let construction = Construction {
+        label: "eigenvector basis (no solver)".into(),
+        method: "eigenvector basis",
+        poles: Vec::new(),
+        solver: "none",
+        balanced: false,
+    };
+    if let (_, Some(d)) = construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, None) {
         return Ok(d);
     }
     solve_refined(plant, params, opts, Some(k)).map_err(|e| match e {
-        Error::Infeasible(m) | Error::SolverFailed(m) | Error::CertificateFailed(m) => Error::NotRepresentable(format!(
-            "the spectrum of A+BK is real with rho = {rho:.6} <= sqrt(lambda), but no certified Y, Sigma, M with F = KY was found, so A+BK is (numerically) not diagonalizable: {m}"
-        )),
+        Error::Infeasible(m) | Error::SolverFailed(m) | Error::CertificateFailed(m) => Error::NotRepresentable(match structural {
+            Some(reason) => format!("{reason}; neither the construction nor the conic program found a certified point either: {m}"),
+            None => format!(
+                "the spectrum of A+BK is real with rho = {rho:.6} <= sqrt(lambda), but neither the eigenvector construction nor the conic program found a point that passes the certificate (A+BK may be defective or too ill-conditioned to certify): {m}"
+            ),
+        }),
         other => other,
     })
 }
@@ -323,50 +292,6 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
     })
 }
 
-/// The solver-free point of [`construct`] for the gain K (u = K x, original coordinates),
-/// certified on the original data: the attempt record, and the design (its `attempts`
-/// holding just that record) or the certificate's reason. With a `scaling` the point is
-/// built for the balanced plant and mapped back exactly, like a balanced solver step.
-/// None when no point can be built (complex or defective spectrum of A + BK).
-fn constructive(
-    plant: &Plant,
-    k: &DMatrix<f64>,
-    params: NgdParams,
-    label: &'static str,
-    tol: &Tolerances,
-    scaling: Option<&recovery::Scaling>,
-) -> Option<(Attempt, std::result::Result<NgdDesign, String>)> {
-    let t0 = Instant::now();
-    let (y, f, sigma, m) = match scaling {
-        None => construct(plant, k, params.alpha)?,
-        Some(s) => {
-            let (y, f, sigma, m) = construct(&s.plant(plant), &s.gain_to_scaled(k), params.alpha)?;
-            s.unscale(&y, &f, &sigma, &m)
-        }
-    };
-    let result = finish(plant, params, y, f, sigma, m, Some(k), tol);
-    let attempt = Attempt {
-        settings: SolverConfig {
-            label,
-            direct_solve_method: "none",
-            static_regularization_constant: 0.0,
-            max_iter: 0,
-            balanced: scaling.is_some(),
-        },
-        status: "Constructed".into(),
-        iterations: 0,
-        solve_time: t0.elapsed().as_secs_f64(),
-        certified: Some(result.is_ok()),
-        failure: result.as_ref().err().cloned(),
-        scaling: scaling.cloned(),
-    };
-    let result = result.map(|mut d| {
-        d.attempts = vec![attempt.clone()];
-        d
-    });
-    Some((attempt, result))
-}
-
 /// What the theory says about feasibility before any solver runs (docs/theory.md): every
 /// NGD closed loop has a real spectrum inside √λ ((a)), no gain moves an uncontrollable
 /// mode, and with those modes real and inside √λ Theorem 1 is feasible ((d); for a
@@ -411,13 +336,12 @@ pub fn feasibility(plant: &Plant, lambda: f64) -> Feasibility {
     verdict
 }
 
-/// Solves Theorem 1 (optionally with F = K Y) and certifies, walking the retry sequence;
-/// for a free gain, then the solver-free point of a pole-placement gain. Clarabel's
-/// PrimalInfeasible on balanced data (or data that balancing leaves unchanged) ends the
-/// sequence; on unbalanced data it only skips to the balanced steps, because Clarabel
-/// reports it for feasible but badly scaled plants (docs/solver.md). AlmostPrimalInfeasible
-/// ends nothing, but both are reported as infeasibility when no point certifies.
-fn solve(
+/// Solves Theorem 1 (optionally with F = K Y) and certifies: the theory's verdict on the
+/// uncontrollable modes first ([`feasibility`]), then the solver steps of
+/// [`retry_sequence`] ([`solve::walk`]), then for a free gain the solver-free fallback
+/// ([`construction::fallback`]). Every step is recorded in the design's `attempts`; when
+/// none certifies, the error says what the steps reported (docs/solver.md).
+fn synthesize(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
@@ -433,337 +357,98 @@ fn solve(
             "Theorem 1 has no solution for {at}: {reason}"
         )));
     }
-    let mut attempts: Vec<Attempt> = Vec::new();
-    let mut infeasible = false;
-    let mut almost_infeasible = false;
-    let mut last_cert_failure = None;
     let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
-    for cfg in retry_sequence() {
-        if cfg.balanced && balance.is_identity() || infeasible && !cfg.balanced {
-            continue;
-        }
-        let t0 = Instant::now();
-        let scaling = cfg.balanced.then_some(&balance);
-        let scaled = scaling.map(|s| {
-            (
-                s.apply(&plant.a, &plant.b, &plant.w),
-                fixed_gain.map(|k| s.gain_to_scaled(k)),
-            )
-        });
-        let ((a, b, w), gain) = match &scaled {
-            Some(((a, b, w), k)) => ((a, b, w), k.as_ref()),
-            None => ((&plant.a, &plant.b, &plant.w), fixed_gain),
-        };
-        let data = sdp::build(a, b, w, params.alpha, params.lambda, gain, opts.formulation);
-        let settings = DefaultSettings {
-            max_threads: opts.max_threads,
-            direct_solve_method: cfg.direct_solve_method.to_string(),
-            static_regularization_constant: cfg.static_regularization_constant,
-            max_iter: cfg.max_iter,
-            verbose: opts.verbose,
-            iterative_refinement_enable: opts.refinement(),
-            ..DefaultSettings::default()
-        };
-        let mut solver = DefaultSolver::new(&data.p, &data.q, &data.a, &data.b, &data.cones, settings)
-            .map_err(|e| Error::SolverFailed(format!("Clarabel rejected the problem: {e}")))?;
-        if opts.verbose {
-            // Clarabel logs to stdout by default; stdout is reserved for results.
-            clarabel::io::ConfigurablePrintTarget::print_to_stream(&mut solver, Box::new(std::io::stderr()));
-        }
-        solver.solve();
-        let sol = &solver.solution;
-        let mut attempt = Attempt {
-            settings: cfg.clone(),
-            status: format!("{:?}", sol.status),
-            iterations: sol.iterations,
-            solve_time: t0.elapsed().as_secs_f64(),
-            certified: None,
-            failure: None,
-            scaling: scaling.cloned(),
-        };
-        match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let (y, f, sigma, m) = sdp::read_point(&data.layout, &sol.x, a, b, w, params.alpha);
-                let (y, f, sigma, m) = match scaling {
-                    Some(s) => s.unscale(&y, &f, &sigma, &m),
-                    None => (y, f, sigma, m),
-                };
-                match finish(plant, params, y, f, sigma, m, fixed_gain, &opts.tolerances) {
-                    Ok(mut d) => {
-                        attempt.certified = Some(true);
-                        attempts.push(attempt);
-                        d.attempts = attempts;
-                        d.formulation = opts.formulation;
-                        return Ok(d);
-                    }
-                    Err(reason) => {
-                        attempt.certified = Some(false);
-                        attempt.failure = Some(reason.clone());
-                        last_cert_failure = Some(reason);
-                    }
-                }
-            }
-            SolverStatus::PrimalInfeasible => infeasible = true,
-            SolverStatus::AlmostPrimalInfeasible => almost_infeasible = true,
-            _ => {}
-        }
-        attempts.push(attempt);
-        if infeasible && (cfg.balanced || balance.is_identity()) {
-            break;
-        }
+    let mut walk = solve::walk(plant, params, opts, &retry_sequence(), &balance, fixed_gain)?;
+    let mut design = walk.design.take();
+    if design.is_none() && fixed_gain.is_none() && opts.fallback {
+        design = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts);
     }
-    if fixed_gain.is_none() {
-        // Balanced units first (better conditioned eigenvectors for badly scaled plants).
-        let scalings = match balance.is_identity() {
-            true => vec![None],
-            false => vec![Some(&balance), None],
-        };
-        let tries = recovery::PLACEMENTS
-            .into_iter()
-            .flat_map(|p| scalings.iter().map(move |s| (p, *s)));
-        for ((label, chebyshev, c), scaling) in tries {
-            let poles = recovery::placement_poles(plant.n(), params.lambda, chebyshev, c);
-            let gain = match scaling {
-                None => recovery::placement_gain(plant, &poles),
-                Some(s) => recovery::placement_gain(&s.plant(plant), &poles).map(|k| s.gain_from_scaled(&k)),
-            };
-            let Some((attempt, result)) =
-                gain.and_then(|k| constructive(plant, &k, params, label, &opts.tolerances, scaling))
-            else {
-                continue;
-            };
-            attempts.push(attempt);
-            // Not a solver's point: a rejected one does not turn a solver failure into exit code 7.
-            if let Ok(mut d) = result {
-                d.attempts = attempts;
-                d.formulation = opts.formulation;
-                return Ok(d);
-            }
+    if let Some(mut d) = design {
+        if !d.attempts.is_empty() {
+            walk.attempts = std::mem::take(&mut d.attempts);
         }
+        d.attempts = walk.attempts;
+        d.formulation = opts.formulation;
+        return Ok(d);
     }
-    let claimed_infeasible = infeasible || almost_infeasible;
-    let tried = attempts
+    Err(no_design(plant, &at, &structure, &walk))
+}
+
+/// The error when no step certified (docs/solver.md, "Rules"). A rejected constructed
+/// point does not make a solver failure exit 7 (it is not the solver's point).
+fn no_design(plant: &Plant, at: &str, structure: &Feasibility, walk: &solve::Walk) -> Error {
+    let tried = walk
+        .attempts
         .iter()
-        .map(|a| match (a.status.as_str(), a.settings.balanced) {
-            ("Constructed", true) => format!("{}, balanced data → {}", a.settings.label, a.status),
-            _ => format!("{} → {}", a.settings.label, a.status),
-        })
+        .map(Attempt::summary)
         .collect::<Vec<_>>()
         .join(", ");
-    Err(if claimed_infeasible && structure == Feasibility::Feasible {
+    if walk.claimed_infeasible && *structure == Feasibility::Feasible {
         Error::SolverFailed(format!(
-            "no certified point for {at}, although Theorem 1 is feasible here ({}; docs/theory.md (d)); Clarabel's report of infeasibility is a numerical failure (tried: {tried})",
+            "no certified point for {at}, although Theorem 1 is feasible here by docs/theory.md (d) ({}); Clarabel's report of infeasibility is then a numerical failure (tried: {tried})",
             if plant.uncontrollable.is_empty() {
-                "the plant is controllable".to_string()
+                "the plant passed the controllability test".to_string()
             } else {
-                "every uncontrollable mode is real and inside sqrt(lambda)".to_string()
+                "every uncontrollable mode is real and inside sqrt(lambda), and feasibility holds unless their block is defective, which no tolerance-free test tells".to_string()
             }
         ))
-    } else if claimed_infeasible {
+    } else if walk.claimed_infeasible {
         Error::Infeasible(format!(
             "Theorem 1 has no solution for {at} (Clarabel certificate of primal infeasibility; tried: {tried})"
         ))
-    } else if let Some(reason) = last_cert_failure {
+    } else if let Some(reason) = &walk.certificate_failure {
         Error::CertificateFailed(format!("{at}: {reason} (tried: {tried})"))
     } else {
         Error::SolverFailed(format!("no usable point for {at} (tried: {tried})"))
-    })
+    }
 }
 
-/// K = F Y⁻¹ (or the given gain), then [`polish`], P = Y⁻¹ and the certificate;
-/// Err(reason) when Y is not positive definite or a check fails.
-#[allow(clippy::too_many_arguments)]
-fn finish(
+/// Judges a point (from any source): K = F Y⁻¹ (or the given gain, certified as given),
+/// the residuals of the point as it is, [`polish`], P = Y⁻¹ and the certificate of
+/// [`certificate::evaluate`] on the original data. Knows no solver. Err(reason) when Y is
+/// not positive definite or a check fails.
+pub fn certify(
     plant: &Plant,
     params: NgdParams,
-    y: DMatrix<f64>,
-    f: DMatrix<f64>,
-    sigma: DMatrix<f64>,
-    m: DMatrix<f64>,
+    point: Variables,
     fixed_gain: Option<&DMatrix<f64>>,
     tol: &Tolerances,
 ) -> std::result::Result<NgdDesign, String> {
-    let chol = nalgebra::Cholesky::new(y.clone()).ok_or("Y is not positive definite")?;
-    // K = F Y⁻¹ ⇔ Y Kᵀ = Fᵀ (Y symmetric). A given gain is certified as given.
-    let k = match fixed_gain {
-        Some(k) => k.clone(),
-        None => chol.solve(&f.transpose()).transpose(),
-    };
-    let (y, f, sigma) = polish(plant, params.alpha, &k, y, f, sigma);
-    let chol = nalgebra::Cholesky::new(y.clone()).ok_or("Y is not positive definite after polishing")?;
-    let p = crate::linalg::symmetrize(&chol.inverse());
-    let pt = Point {
+    let problem = Problem {
         a: &plant.a,
         b: &plant.b,
         w: &plant.w,
         alpha: params.alpha,
         lambda: params.lambda,
-        y: &y,
-        f: &f,
-        sigma: &sigma,
-        m: &m,
-        k: &k,
     };
-    let c = certificate::certify(&pt, tol).map_err(|e| e.to_string())?;
-    if !c.certificate.passed {
-        return Err(c.certificate.failures());
+    let before = certificate::residuals(&problem, &point).map_err(|e| e.to_string())?;
+    let chol = nalgebra::Cholesky::new(crate::linalg::symmetrize(&point.y)).ok_or("Y is not positive definite")?;
+    // K = F Y⁻¹ ⇔ Y Kᵀ = Fᵀ (Y symmetric). A given gain is certified as given.
+    let k = match fixed_gain {
+        Some(k) => k.clone(),
+        None => chol.solve(&point.f.transpose()).transpose(),
+    };
+    let v = polish(plant, params.alpha, &k, point);
+    let chol = nalgebra::Cholesky::new(v.y.clone()).ok_or("Y is not positive definite after polishing")?;
+    let p = crate::linalg::symmetrize(&chol.inverse());
+    let mut e = certificate::evaluate(&problem, &v, &k, tol).map_err(|e| e.to_string())?;
+    e.certificate.before_polish = Some(before);
+    if !e.certificate.passed {
+        return Err(e.certificate.failures());
     }
     Ok(NgdDesign {
         params,
-        y,
-        f,
-        sigma,
-        m,
+        y: v.y,
+        f: v.f,
+        sigma: v.sigma,
+        m: v.m,
         k,
         p,
-        closed_loop: c.closed_loop,
-        eigenvalues: c.eigenvalues,
-        stationary_covariance: c.stationary_covariance,
-        certificate: c.certificate,
+        closed_loop: e.closed_loop,
+        eigenvalues: e.eigenvalues,
+        stationary_covariance: e.stationary_covariance,
+        certificate: e.certificate,
         attempts: Vec::new(),
         formulation: Formulation::Full,
     })
-}
-
-/// Makes the equality of Theorem 1 hold to rounding for the gain K, so that the identity
-/// A + BK = I − 2αΣP is exact rather than off by (residual)·P, which matters when P = Y⁻¹ is
-/// ill-conditioned. With A_cl = A + BK it projects Y (least-norm change, in the coordinates
-/// of its upper triangle) onto the subspace {Y = Yᵀ : A_cl Y symmetric}, then sets
-/// F = K Y and Σ = (I − A_cl) Y / (2α). M is kept. The change is of the size of the solver's
-/// residual; the certificate then re-checks every LMI on the polished point. If the
-/// projection cannot be computed, the solver's point is returned unchanged.
-pub fn polish(
-    plant: &Plant,
-    alpha: f64,
-    k: &DMatrix<f64>,
-    y: DMatrix<f64>,
-    f: DMatrix<f64>,
-    sigma: DMatrix<f64>,
-) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-    let n = plant.n();
-    let acl = &plant.a + &plant.b * k;
-    // E δ = c: the strict upper triangle of A_cl Y − Y A_clᵀ (antisymmetric) must vanish.
-    let strict = |x: &DMatrix<f64>| -> Vec<f64> {
-        (0..n)
-            .flat_map(|c| (0..c).map(move |r| (r, c)))
-            .map(|(r, c)| x[(r, c)])
-            .collect()
-    };
-    let comm = |x: &DMatrix<f64>| &acl * x - x * acl.transpose();
-    let neq = n * (n - 1) / 2;
-    let nvar = n * (n + 1) / 2;
-    if neq == 0 {
-        let ys = y.clone();
-        let sig = crate::linalg::symmetrize(&((DMatrix::identity(n, n) - &acl) * &ys / (2.0 * alpha)));
-        return (ys, k * &y, sig);
-    }
-    let mut e = DMatrix::zeros(neq, nvar);
-    let mut col = 0;
-    for j in 0..n {
-        for i in 0..=j {
-            let mut basis = DMatrix::zeros(n, n);
-            basis[(i, j)] = 1.0;
-            basis[(j, i)] = 1.0;
-            e.set_column(col, &nalgebra::DVector::from_vec(strict(&comm(&basis))));
-            col += 1;
-        }
-    }
-    let c = nalgebra::DVector::from_vec(strict(&comm(&y)));
-    let scale = e.amax().max(f64::MIN_POSITIVE);
-    let Some(svd) = nalgebra::SVD::try_new(e, true, true, crate::linalg::EPS, 10_000) else {
-        return (y, f, sigma);
-    };
-    let Ok(delta) = svd.solve(&c, 1e-12 * scale) else {
-        return (y, f, sigma);
-    };
-    let mut y2 = y.clone();
-    let mut idx = 0;
-    for j in 0..n {
-        for i in 0..=j {
-            y2[(i, j)] -= delta[idx];
-            if i != j {
-                y2[(j, i)] -= delta[idx];
-            }
-            idx += 1;
-        }
-    }
-    if !crate::linalg::all_finite(&y2) {
-        return (y, f, sigma);
-    }
-    let sig = crate::linalg::symmetrize(&((DMatrix::identity(n, n) - &acl) * &y2 / (2.0 * alpha)));
-    let f2 = k * &y2;
-    (y2, f2, sig)
-}
-
-/// A feasible point of Theorem 1 for a given gain K, built without a solver (the proof of
-/// docs/theory.md (c)). Requires A_cl = A + BK = V D V⁻¹ with D real, |dᵢ| < 1:
-/// Y₀ = V Vᵀ (so A_cl Y₀ = V D Vᵀ is symmetric), Σ₀ = (I − A_cl) Y₀ / (2α) = V (I − D) Vᵀ/(2α),
-/// M₀ = 2 Y₀ Σ₀⁻¹ Y₀, then everything is scaled by c so that c (Σ₀ − ½ A_cl Σ₀ A_clᵀ) ⪰ 2W,
-/// which makes LMI 2 hold with margin (Σ₀ − ½ A_cl Σ₀ A_clᵀ = V (I−D)(I − ½D²) Vᵀ/(2α) ≻ 0).
-/// Returns None when the eigenvectors cannot be found (complex or defective spectrum).
-pub fn construct(
-    plant: &Plant,
-    k: &DMatrix<f64>,
-    alpha: f64,
-) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
-    let n = plant.n();
-    let acl = &plant.a + &plant.b * k;
-    let v = real_eigenvectors(&acl)?;
-    let y0 = &v * v.transpose();
-    let sigma0 = crate::linalg::symmetrize(&((DMatrix::identity(n, n) - &acl) * &y0 / (2.0 * alpha)));
-    let s_chol = nalgebra::Cholesky::new(sigma0.clone())?;
-    let m0 = crate::linalg::symmetrize(&(&y0 * s_chol.solve(&y0) * 2.0));
-    let g = crate::linalg::symmetrize(&(&sigma0 - &acl * &sigma0 * acl.transpose() * 0.5));
-    let l = nalgebra::Cholesky::new(g)?.l();
-    let li = l.try_inverse()?;
-    let c = 2.0
-        * crate::linalg::sym_eigenvalues(&(&li * &plant.w * li.transpose()))
-            .ok()?
-            .max();
-    if !(c.is_finite() && c > 0.0) {
-        return None;
-    }
-    let y = y0 * c;
-    Some((y.clone(), k * &y, sigma0 * c, m0 * c))
-}
-
-/// V with A V = V D, D real diagonal, columns of unit norm; None for a complex spectrum or
-/// when an eigenvalue's numerical null space is smaller than its multiplicity (defective).
-fn real_eigenvectors(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = a.nrows();
-    let eigs = crate::linalg::eigenvalues(a).ok()?;
-    let scale = a.amax().max(1.0);
-    if eigs.iter().any(|z| z.im.abs() > 1e-9 * scale) {
-        return None;
-    }
-    let mut mu: Vec<f64> = eigs.iter().map(|z| z.re).collect();
-    mu.sort_by(f64::total_cmp);
-    let mut v = DMatrix::zeros(n, n);
-    let mut col = 0;
-    let mut i = 0;
-    while i < n {
-        // A cluster of (numerically) repeated eigenvalues.
-        let mut j = i + 1;
-        while j < n && mu[j] - mu[j - 1] <= 1e-8 * scale {
-            j += 1;
-        }
-        let mult = j - i;
-        let center = mu[i..j].iter().sum::<f64>() / mult as f64;
-        let shifted = a - DMatrix::identity(n, n) * center;
-        let svd = nalgebra::SVD::try_new(shifted, false, true, crate::linalg::EPS, 10_000)?;
-        let vt = svd.v_t?;
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&p, &q| svd.singular_values[p].total_cmp(&svd.singular_values[q]));
-        for &idx in order.iter().take(mult) {
-            if svd.singular_values[idx] > 1e-6 * scale {
-                return None;
-            }
-            v.set_column(col, &vt.row(idx).transpose());
-            col += 1;
-        }
-        i = j;
-    }
-    // A (numerically) singular V means the eigenvectors do not span: defective.
-    let sv = crate::linalg::singular_values(&v).ok()?;
-    (sv.last().copied().unwrap_or(0.0) > 1e-10 * sv[0]).then_some(v)
 }

@@ -1,5 +1,6 @@
 //! Numerical failure recovery for the NGD solve: an exact rescaling of the problem data
-//! ([`Scaling`]) and a solver-free fallback gain ([`placement_gain`]). See docs/solver.md.
+//! ([`Scaling`], computed by [`crate::linalg::Scaling::balance`]). The solver-free fallback
+//! is [`super::construction`]. See docs/solver.md.
 //!
 //! # Scaling is exact
 //!
@@ -31,58 +32,14 @@
 //! (barring overflow, which the plant's entry limit rules out). The certificate is computed
 //! afterwards on the original A, B, W from the mapped-back point, like for any other attempt.
 
-use crate::linalg::pow2;
+use super::Variables;
 use crate::plant::Plant;
 use nalgebra::DMatrix;
-use serde::Serialize;
 
-/// A diagonal, power-of-two change of state and input coordinates and noise level.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Scaling {
-    /// Diagonal of T (x = T x̂).
-    pub t: Vec<f64>,
-    /// Diagonal of S (u = S û).
-    pub s_in: Vec<f64>,
-    /// Noise scale s (Ŵ = T⁻¹ W T⁻ᵀ / s).
-    pub noise: f64,
-}
+pub use crate::linalg::Scaling;
 
+/// The maps between the original and the balanced coordinates used by the NGD steps.
 impl Scaling {
-    /// Balances the plant: T equilibrates A's off-diagonal row and column norms together with
-    /// the noise (Osborne's iteration in powers of two, as LAPACK's dgebal, with the noise
-    /// standard deviation √Wᵢᵢ/‖diag W‖∞^½ counted in row i),
-    /// S gives B̂ columns of unit norm, and s gives Ŵ unit largest diagonal entry.
-    pub fn balance(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &DMatrix<f64>) -> Scaling {
-        let (n, m) = (a.nrows(), b.ncols());
-        let w_max = (0..n).map(|i| w[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        let noise_rows: Vec<f64> = (0..n).map(|i| (w[(i, i)] / w_max).max(0.0)).collect();
-        let t = crate::linalg::osborne(a, &noise_rows);
-        let s_in = (0..m)
-            .map(|j| pow2(1.0 / (0..n).map(|i| (b[(i, j)] / t[i]).powi(2)).sum::<f64>().sqrt()))
-            .collect();
-        let noise = pow2((0..n).map(|i| w[(i, i)] / (t[i] * t[i])).fold(0.0, f64::max));
-        Scaling { t, s_in, noise }
-    }
-
-    /// Whether this scaling changes nothing (then a scaled attempt would repeat an unscaled one).
-    pub fn is_identity(&self) -> bool {
-        self.noise == 1.0 && self.t.iter().chain(&self.s_in).all(|&x| x == 1.0)
-    }
-
-    /// (Â, B̂, Ŵ) = (T⁻¹ A T, T⁻¹ B S, T⁻¹ W T⁻ᵀ / s).
-    pub fn apply(
-        &self,
-        a: &DMatrix<f64>,
-        b: &DMatrix<f64>,
-        w: &DMatrix<f64>,
-    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let t = &self.t;
-        let ah = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] / t[i] * t[j]);
-        let bh = DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / t[i] * self.s_in[j]);
-        let wh = DMatrix::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)] / t[i] / t[j] / self.noise);
-        (ah, bh, wh)
-    }
-
     /// A gain for the original coordinates in the scaled ones: K̂ = S⁻¹ K T.
     pub fn gain_to_scaled(&self, k: &DMatrix<f64>) -> DMatrix<f64> {
         DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] / self.s_in[i] * self.t[j])
@@ -100,81 +57,17 @@ impl Scaling {
     }
 
     /// Maps a point of the scaled problem back: (s·TŶTᵀ, s·SF̂Tᵀ, s·TΣ̂Tᵀ, s·TM̂Tᵀ).
-    pub fn unscale(
-        &self,
-        y: &DMatrix<f64>,
-        f: &DMatrix<f64>,
-        sigma: &DMatrix<f64>,
-        m: &DMatrix<f64>,
-    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    pub fn unscale(&self, v: &Variables) -> Variables {
         let (t, s) = (&self.t, self.noise);
         let sym = |x: &DMatrix<f64>| DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * t[i] * t[j] * s);
-        let fb = DMatrix::from_fn(f.nrows(), f.ncols(), |i, j| f[(i, j)] * self.s_in[i] * t[j] * s);
-        (sym(y), fb, sym(sigma), sym(m))
-    }
-}
-
-/// The pole sets tried in turn by the constructive step, with their attempt labels: n poles
-/// evenly spaced on [−r, r] or at the Chebyshev points r·cos((2i+1)π/(2n)), r = c·√λ. Which
-/// one gives the best conditioned eigenvector matrix (and so a point the certificate
-/// accepts) depends on the plant.
-pub const PLACEMENTS: [(&str, bool, f64); 4] = [
-    (
-        "constructive (poles at Chebyshev points of [-0.99, 0.99] sqrt(lambda), no solver)",
-        true,
-        0.99,
-    ),
-    (
-        "constructive (poles evenly on [-0.99, 0.99] sqrt(lambda), no solver)",
-        false,
-        0.99,
-    ),
-    (
-        "constructive (poles at Chebyshev points of [-0.9, 0.9] sqrt(lambda), no solver)",
-        true,
-        0.9,
-    ),
-    (
-        "constructive (poles evenly on [-0.9, 0.9] sqrt(lambda), no solver)",
-        false,
-        0.9,
-    ),
-];
-
-/// The n poles of a [`PLACEMENTS`] entry.
-pub fn placement_poles(n: usize, lambda: f64, chebyshev: bool, c: f64) -> Vec<f64> {
-    let r = c * lambda.sqrt();
-    (0..n)
-        .map(|i| match (n, chebyshev) {
-            (1, _) => 0.0,
-            (_, true) => r * ((2 * i + 1) as f64 * std::f64::consts::PI / (2 * n) as f64).cos(),
-            (_, false) => -r + 2.0 * r * i as f64 / (n - 1) as f64,
-        })
-        .collect()
-}
-
-/// A gain with the given real, distinct closed-loop poles (inside √λ), for the solver-free
-/// fallback (docs/theory.md (c) then builds a feasible point from it). The eigenvector for
-/// μᵢ is vᵢ = (μᵢI − A)⁻¹ B gᵢ with input direction gᵢ = e_(i mod m), and K solves
-/// K vᵢ = gᵢ, so (A + BK) vᵢ = μᵢ vᵢ. None when some μᵢI − A or V is singular (e.g. an
-/// uncontrollable mode, which no gain moves).
-pub fn placement_gain(plant: &Plant, poles: &[f64]) -> Option<DMatrix<f64>> {
-    let (n, m) = (plant.n(), plant.m());
-    let mut v = DMatrix::zeros(n, n);
-    let mut g = DMatrix::zeros(m, n);
-    for (i, &mu) in poles.iter().enumerate() {
-        let x = (DMatrix::identity(n, n) * mu - &plant.a)
-            .lu()
-            .solve(&plant.b.column(i % m).into_owned())?;
-        let norm = x.norm();
-        if !(norm.is_finite() && norm > 0.0) {
-            return None;
+        let f = &v.f;
+        Variables {
+            y: sym(&v.y),
+            f: DMatrix::from_fn(f.nrows(), f.ncols(), |i, j| f[(i, j)] * self.s_in[i] * t[j] * s),
+            sigma: sym(&v.sigma),
+            m: sym(&v.m),
         }
-        v.set_column(i, &(x / norm));
-        g[(i % m, i)] = 1.0 / norm;
     }
-    let k = v.transpose().lu().solve(&g.transpose())?.transpose();
-    crate::linalg::all_finite(&k).then_some(k)
 }
 
 #[cfg(test)]
@@ -217,12 +110,23 @@ mod tests {
         let (ah, bh, wh) = sc.apply(&a, &b, &w);
         let y = DMatrix::from_row_slice(2, 2, &[2.0, 0.1, 0.1, 3.0]);
         let f = DMatrix::from_row_slice(2, 2, &[0.3, -1.0, 2.0, 0.7]);
-        let (y0, f0, s0, m0) = sc.unscale(&y, &f, &y, &y);
+        let pt = |y: &DMatrix<f64>| Variables {
+            y: y.clone(),
+            f: f.clone(),
+            sigma: y.clone(),
+            m: y.clone(),
+        };
+        let Variables {
+            y: y0,
+            f: f0,
+            sigma: s0,
+            m: m0,
+        } = sc.unscale(&pt(&y));
         // A Y + B F − Y = s·T (Â Ŷ + B̂ F̂ − Ŷ) Tᵀ, bit for bit up to the rounding of the products.
         let lhs = &a * &y0 + &b * &f0 - &y0;
-        let (rhs, _, _, _) = sc.unscale(&(&ah * &y + &bh * &f - &y), &f, &y, &y);
+        let rhs = sc.unscale(&pt(&(&ah * &y + &bh * &f - &y))).y;
         assert!((&lhs - &rhs).amax() <= 1e-12 * lhs.amax(), "{lhs} {rhs}");
-        let (w_back, _, _, _) = sc.unscale(&wh, &f, &y, &y);
+        let w_back = sc.unscale(&pt(&wh)).y;
         assert_eq!(w_back, w);
         assert_eq!(s0, y0);
         assert_eq!(m0, y0);

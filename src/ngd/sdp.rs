@@ -9,20 +9,23 @@
 //! - [`Formulation::Reduced`]: Σ substituted from the equality, Σ = sym(S)/(2α) with
 //!   S = (I − A) Y − B F, leaving S − Sᵀ = 0 (n(n−1)/2 rows), and M dropped: for Σ ≻ W a
 //!   large enough M satisfies both M-blocks (they say only M ⪰ YΣ⁻¹Y and M ⪰ Z(Σ−W)⁻¹Z),
-//!   so Theorem 1 is feasible exactly when [[λY, Z], [Z, Y]] ⪰ 0 and Σ − W ⪰ 0 (in
-//!   closure). M is rebuilt afterwards by [`rebuild_m`]. The same set of admissible gains,
-//!   but a different (smaller) problem, so Clarabel returns a different point.
+//!   so a gain is admissible exactly when it is admissible for [[λY, Z], [Z, Y]] ⪰ 0 and
+//!   Σ − W ⪰ 0 (proof in docs/solver.md, "The reduced formulation"; W ≻ 0 lets a boundary
+//!   point be scaled strictly inside). M is rebuilt afterwards by [`complete_reduced`]. The
+//!   same set of admissible gains, but a different (smaller) problem, so Clarabel returns a
+//!   different point.
 //!
 //! (Substituting Σ alone, keeping M, was measured too: no faster, since the three cones
 //! dominate the cost, and Clarabel's scaling then lands on a different point than CVXPY's.)
 
+use super::Variables;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
 /// Which equivalent conic program is handed to Clarabel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Formulation {
     /// Theorem 1 exactly as printed: Y, Σ, M, F.
@@ -274,8 +277,11 @@ pub fn build(
     }
 }
 
-/// Reads Y, F, Σ and M of Theorem 1 from a solution vector. Where Σ was eliminated it is
-/// sym((I − A) Y − B F)/(2α); where M was dropped it is [`rebuild_m`].
+/// Reads Y, F, Σ and M of Theorem 1 from a solution vector, as the solver returned them
+/// (Y and, in the full formulation, Σ and M are symmetric by the layout). Where Σ was
+/// eliminated it is ((I − A) Y − B F)/(2α), not symmetrised (its asymmetry is the residual
+/// of the rows S − Sᵀ = 0, which the certificate reports); where M was dropped the point is
+/// completed by [`complete_reduced`].
 pub fn read_point(
     lay: &Layout,
     x: &[f64],
@@ -283,37 +289,69 @@ pub fn read_point(
     b: &DMatrix<f64>,
     w: &DMatrix<f64>,
     alpha: f64,
-) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+) -> Variables {
     let n = lay.n;
-    let y = crate::linalg::symmetrize(&lay.read_sym(x, Sym::Y));
+    let y = lay.read_sym(x, Sym::Y);
     let f = lay.read_f(x);
-    let sigma = if lay.full() {
-        lay.read_sym(x, Sym::Sigma)
-    } else {
-        crate::linalg::symmetrize(&((DMatrix::identity(n, n) - a) * &y - b * &f)) / (2.0 * alpha)
-    };
-    let m = if lay.full() {
-        lay.read_sym(x, Sym::M)
-    } else {
-        rebuild_m(&y, &sigma, w, alpha)
-    };
-    (y, f, sigma, m)
+    if lay.full() {
+        return Variables {
+            y,
+            f,
+            sigma: lay.read_sym(x, Sym::Sigma),
+            m: lay.read_sym(x, Sym::M),
+        };
+    }
+    let sigma = ((DMatrix::identity(n, n) - a) * &y - b * &f) / (2.0 * alpha);
+    complete_reduced(y, f, sigma, w, alpha)
 }
 
-/// M = 2 (Y Σ⁻¹ Y + Z (Σ − W)⁻¹ Z), Z = Y − 2αΣ: then M ⪰ 2·YΣ⁻¹Y and M ⪰ 2·Z(Σ−W)⁻¹Z, so both
-/// M-blocks of Theorem 1 hold with margin whenever Σ ≻ W. NaN when Σ − W is not invertible
-/// (the certificate then fails).
-pub fn rebuild_m(y: &DMatrix<f64>, sigma: &DMatrix<f64>, w: &DMatrix<f64>, alpha: f64) -> DMatrix<f64> {
+/// Largest power of two by which [`complete_reduced`] scales a reduced point.
+const MAX_REDUCED_SCALE_EXP: i32 = 64;
+
+/// M for a point of the reduced formulation: M = 2 (Y Σ⁻¹ Y + Z (Σ − W)⁻¹ Z), Z = Y − 2αΣ,
+/// with Σ its symmetric part. Then M ⪰ 2·YΣ⁻¹Y and M ⪰ 2·Z(Σ−W)⁻¹Z, so both M-blocks of
+/// Theorem 1 hold with margin whenever Σ ≻ W. When Σ − W is singular (a boundary point) or
+/// slightly indefinite, (Y, F, Σ) is first scaled by the smallest c = 2^k (k ≤ 64) that
+/// makes cΣ − W positive definite: (E) and the first LMI are homogeneous, and
+/// cΣ − W = c(Σ − W) + (c − 1)W ≻ 0 for c > 1 when Σ ⪰ W, since W ≻ 0; K = FY⁻¹ is
+/// unchanged (docs/solver.md, "The reduced formulation"). Never NaN: when no such c exists
+/// (Σ far from Σ ⪰ W), M = 2YΣ⁻¹Y where Σ ≻ 0, else 0, and the certificate fails.
+pub fn complete_reduced(
+    y: DMatrix<f64>,
+    f: DMatrix<f64>,
+    sigma: DMatrix<f64>,
+    w: &DMatrix<f64>,
+    alpha: f64,
+) -> Variables {
     let n = y.nrows();
-    let z = y - sigma * (2.0 * alpha);
-    let nan = || DMatrix::from_element(n, n, f64::NAN);
-    let (Some(cs), Some(cw)) = (
-        nalgebra::Cholesky::new(sigma.clone()),
-        nalgebra::Cholesky::new(sigma - w),
-    ) else {
-        return nan();
+    let sym = crate::linalg::symmetrize(&sigma);
+    for k in 0..=MAX_REDUCED_SCALE_EXP {
+        let c = 2f64.powi(k);
+        let (yc, sc) = (&y * c, &sym * c);
+        let (Some(cs), Some(cw)) = (nalgebra::Cholesky::new(sc.clone()), nalgebra::Cholesky::new(&sc - w)) else {
+            continue;
+        };
+        let z = &yc - &sc * (2.0 * alpha);
+        let m = crate::linalg::symmetrize(&((&yc * cs.solve(&yc) + &z * cw.solve(&z)) * 2.0));
+        if crate::linalg::all_finite(&m) {
+            return Variables {
+                y: yc,
+                f: &f * c,
+                sigma: sigma * c,
+                m,
+            };
+        }
+    }
+    let m = match nalgebra::Cholesky::new(sym) {
+        Some(cs) => crate::linalg::symmetrize(&(&y * cs.solve(&y) * 2.0)),
+        None => DMatrix::zeros(n, n),
     };
-    crate::linalg::symmetrize(&((y * cs.solve(y) + &z * cw.solve(&z)) * 2.0))
+    let m = if crate::linalg::all_finite(&m) {
+        m
+    } else {
+        DMatrix::zeros(n, n)
+    };
+    Variables { y, f, sigma, m }
 }
 
 /// Sums coefficients of repeated columns (Y_kj appears in several terms).
@@ -360,6 +398,81 @@ mod tests {
         assert!(seen.iter().all(|&s| s));
     }
 
+    /// s = b − A x of the conic data at x.
+    fn slack(data: &ConicData, x: &[f64]) -> Vec<f64> {
+        let mut ax = vec![0.0; data.b.len()];
+        for (col, xc) in x.iter().enumerate() {
+            for idx in data.a.colptr[col]..data.a.colptr[col + 1] {
+                ax[data.a.rowval[idx]] += data.a.nzval[idx] * xc;
+            }
+        }
+        data.b.iter().zip(&ax).map(|(b, ax)| b - ax).collect()
+    }
+
+    /// The svec rows of `blk` starting at `row` match the slack; returns the next row.
+    fn check_psd_rows(slack: &[f64], mut row: usize, blk: &DMatrix<f64>) -> usize {
+        for c in 0..blk.ncols() {
+            for r in 0..=c {
+                let scale = if r == c { 1.0 } else { 2f64.sqrt() };
+                assert!((slack[row] - scale * blk[(r, c)]).abs() < 1e-14, "row {row}");
+                row += 1;
+            }
+        }
+        row
+    }
+
+    #[test]
+    fn reduced_rows_reproduce_the_symmetry_constraint_and_lmis() {
+        // As below, for the reduced formulation: S − Sᵀ = 0 with S = (I − A) Y − B F, then
+        // [[λY, Z], [Z, Y]] ⪰ 0 and Σ − W ⪰ 0 with Σ = sym(S)/(2α), Z = Y − 2αΣ.
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 0.2, 0.1, -0.3, 0.9, 0.4, 0.05, -0.2, 0.7]);
+        let b = DMatrix::from_row_slice(3, 2, &[0.5, 0.1, 1.0, -0.4, 0.2, 0.3]);
+        let w = DMatrix::from_row_slice(3, 3, &[0.2, 0.05, 0.0, 0.05, 0.1, 0.01, 0.0, 0.01, 0.3]);
+        let (alpha, lambda) = (0.3, 0.8);
+        let data = build(&a, &b, &w, alpha, lambda, None, Formulation::Reduced);
+        let lay = data.layout;
+        assert_eq!(lay.len(), 6 + 6);
+        let x: Vec<f64> = (0..lay.len()).map(|k| 0.1 * (k as f64 + 1.0).sin()).collect();
+        let (y, f) = (lay.read_sym(&x, Sym::Y), lay.read_f(&x));
+        let s = (DMatrix::identity(3, 3) - &a) * &y - &b * &f;
+        let slack = slack(&data, &x);
+        let mut row = 0;
+        for j in 0..3 {
+            for i in 0..j {
+                assert!((slack[row] + (s[(i, j)] - s[(j, i)])).abs() < 1e-15, "row {row}");
+                row += 1;
+            }
+        }
+        let sigma = crate::linalg::symmetrize(&s) / (2.0 * alpha);
+        let z = &y - &sigma * (2.0 * alpha);
+        row = check_psd_rows(&slack, row, &crate::linalg::block2(&(&y * lambda), &z, &z, &y));
+        row = check_psd_rows(&slack, row, &(&sigma - &w));
+        assert_eq!(row, data.b.len());
+        assert_eq!(
+            data.cones.len(),
+            3,
+            "zero cone, the 2n block and the n block: {:?}",
+            data.cones.len()
+        );
+    }
+
+    #[test]
+    fn rebuilding_m_at_a_boundary_point_scales_instead_of_nan() {
+        // Σ − W singular (Σ = W exactly): M needs (Σ − W)⁻¹, so the point is scaled by 2,
+        // which keeps K = FY⁻¹ and makes 2Σ − W = W ≻ 0.
+        let w = DMatrix::from_row_slice(2, 2, &[0.2, 0.05, 0.05, 0.1]);
+        let y = DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.1, 2.0]);
+        let f = DMatrix::from_row_slice(1, 2, &[0.3, -0.2]);
+        let v = complete_reduced(y.clone(), f.clone(), w.clone(), &w, 0.1);
+        assert!(crate::linalg::all_finite(&v.m), "{}", v.m);
+        assert_eq!(v.y, &y * 2.0);
+        assert_eq!(v.f, &f * 2.0);
+        assert!(crate::linalg::min_eigenvalue_sym(&(&v.sigma - &w)).unwrap() > 0.0);
+        // Far from Σ ⪰ W: still finite (the certificate fails on it).
+        let v = complete_reduced(y.clone(), f, -&w, &w, 0.1);
+        assert!(crate::linalg::all_finite(&v.m));
+    }
+
     #[test]
     fn constraint_rows_reproduce_the_equality_and_lmis() {
         // Evaluate b − A x at a chosen point and compare with the matrices built directly.
@@ -376,13 +489,7 @@ mod tests {
             lay.read_sym(&x, Sym::M),
             lay.read_f(&x),
         );
-        let mut ax = vec![0.0; data.b.len()];
-        for col in 0..lay.len() {
-            for idx in data.a.colptr[col]..data.a.colptr[col + 1] {
-                ax[data.a.rowval[idx]] += data.a.nzval[idx] * x[col];
-            }
-        }
-        let slack: Vec<f64> = data.b.iter().zip(&ax).map(|(b, ax)| b - ax).collect();
+        let slack = slack(&data, &x);
         // Equality rows hold A Y + B F − Y + 2αΣ column by column, with s = −(that).
         let eq = &a * &y + &b * &f - &y + &s * (2.0 * alpha);
         for j in 0..2 {
@@ -399,13 +506,7 @@ mod tests {
         ];
         let mut row = 4;
         for blk in &blocks {
-            for c in 0..4 {
-                for r in 0..=c {
-                    let scale = if r == c { 1.0 } else { 2f64.sqrt() };
-                    assert!((slack[row] - scale * blk[(r, c)]).abs() < 1e-14, "row {row}");
-                    row += 1;
-                }
-            }
+            row = check_psd_rows(&slack, row, blk);
         }
         assert_eq!(row, data.b.len());
     }

@@ -5,14 +5,14 @@ use crate::ngd::{self, NgdDesign, NgdParams};
 use rayon::prelude::*;
 
 /// One sweep point: α and its design or the reason it failed.
-pub struct Point {
+pub struct GridPoint {
     pub alpha: f64,
     pub outcome: Result<NgdDesign>,
     /// Wall time of the whole design (all attempts), seconds.
     pub time: f64,
 }
 
-impl Point {
+impl GridPoint {
     /// "certified", "infeasible" or "failed".
     pub fn status(&self) -> &'static str {
         match &self.outcome {
@@ -30,7 +30,7 @@ pub fn run_grid(
     lambda: f64,
     formulation: ngd::Formulation,
     progress: &indicatif::ProgressBar,
-) -> Vec<Point> {
+) -> Vec<GridPoint> {
     let opts = ngd::DesignOptions {
         max_threads: 1,
         formulation,
@@ -42,7 +42,7 @@ pub fn run_grid(
             let t0 = std::time::Instant::now();
             let outcome = NgdParams::new(alpha, lambda).and_then(|p| ngd::design(plant, p, &opts));
             progress.inc(1);
-            Point {
+            GridPoint {
                 alpha,
                 outcome,
                 time: t0.elapsed().as_secs_f64(),

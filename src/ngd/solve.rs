@@ -1,0 +1,134 @@
+//! The solver half of a design: one Clarabel step ([`solve`]) returns an uncertified point,
+//! and [`walk`] runs the retry sequence, judging each point with [`super::certify`].
+
+use super::attempt::{Attempt, SolverConfig, Status, Step};
+use super::recovery::Scaling;
+use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
+use crate::error::{Error, Result};
+use crate::plant::Plant;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver};
+use nalgebra::DMatrix;
+use std::time::Instant;
+
+/// One Clarabel step: Theorem 1 (with F = K Y when a gain is given, u = K x) built on the
+/// plant's data, or on the balanced data when `scaling` is given, solved with the step's
+/// settings, and the point (if any) mapped back to the original coordinates. Not certified.
+pub fn solve(
+    plant: &Plant,
+    params: NgdParams,
+    opts: &DesignOptions,
+    cfg: &SolverConfig,
+    scaling: Option<&Scaling>,
+    fixed_gain: Option<&DMatrix<f64>>,
+) -> Result<(Attempt, Option<Variables>)> {
+    let t0 = Instant::now();
+    let scaled = scaling.map(|s| {
+        (
+            s.apply(&plant.a, &plant.b, &plant.w),
+            fixed_gain.map(|k| s.gain_to_scaled(k)),
+        )
+    });
+    let ((a, b, w), gain) = match &scaled {
+        Some(((a, b, w), k)) => ((a, b, w), k.as_ref()),
+        None => ((&plant.a, &plant.b, &plant.w), fixed_gain),
+    };
+    let data = sdp::build(a, b, w, params.alpha, params.lambda, gain, opts.formulation);
+    let settings = DefaultSettings {
+        max_threads: opts.max_threads,
+        direct_solve_method: cfg.direct_solve_method.to_string(),
+        static_regularization_constant: cfg.static_regularization_constant,
+        max_iter: cfg.max_iter,
+        verbose: opts.verbose,
+        iterative_refinement_enable: opts.refinement(),
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&data.p, &data.q, &data.a, &data.b, &data.cones, settings)
+        .map_err(|e| Error::SolverFailed(format!("Clarabel rejected the problem: {e}")))?;
+    if opts.verbose {
+        // Clarabel logs to stdout by default; stdout is reserved for results.
+        clarabel::io::ConfigurablePrintTarget::print_to_stream(&mut solver, Box::new(std::io::stderr()));
+    }
+    solver.solve();
+    let sol = &solver.solution;
+    let status = Status::from(sol.status);
+    let point = status.has_point().then(|| {
+        let v = sdp::read_point(&data.layout, &sol.x, a, b, w, params.alpha);
+        match scaling {
+            Some(s) => s.unscale(&v),
+            None => v,
+        }
+    });
+    let attempt = Attempt {
+        settings: Step::Solver(cfg.clone()),
+        status,
+        iterations: sol.iterations,
+        solve_time: t0.elapsed().as_secs_f64(),
+        certified: None,
+        failure: None,
+        scaling: scaling.cloned(),
+    };
+    Ok((attempt, point))
+}
+
+/// The outcome of [`walk`].
+pub struct Walk {
+    /// Every attempt, in order.
+    pub attempts: Vec<Attempt>,
+    /// The first certified design (its `attempts` not yet filled in).
+    pub design: Option<NgdDesign>,
+    /// Whether some step reported (almost) primal infeasibility.
+    pub claimed_infeasible: bool,
+    /// The certificate's reason for the last rejected solver point.
+    pub certificate_failure: Option<String>,
+}
+
+/// Runs the solver steps in order until one returns a point the certificate accepts. A
+/// balanced step whose scaling is the identity is skipped. Clarabel's PrimalInfeasible on
+/// balanced data (or data that balancing leaves unchanged) ends the walk; on unbalanced
+/// data it only skips to the balanced steps, because Clarabel reports it for feasible but
+/// badly scaled plants (docs/solver.md). AlmostPrimalInfeasible ends nothing.
+pub fn walk(
+    plant: &Plant,
+    params: NgdParams,
+    opts: &DesignOptions,
+    steps: &[SolverConfig],
+    balance: &Scaling,
+    fixed_gain: Option<&DMatrix<f64>>,
+) -> Result<Walk> {
+    let mut out = Walk {
+        attempts: Vec::new(),
+        design: None,
+        claimed_infeasible: false,
+        certificate_failure: None,
+    };
+    let mut infeasible = false;
+    for cfg in steps {
+        if cfg.balanced && balance.is_identity() || infeasible && !cfg.balanced {
+            continue;
+        }
+        let scaling = cfg.balanced.then_some(balance);
+        let (mut attempt, point) = solve(plant, params, opts, cfg, scaling, fixed_gain)?;
+        if let Some(v) = point {
+            match super::certify(plant, params, v, fixed_gain, &opts.tolerances) {
+                Ok(d) => {
+                    attempt.certified = Some(true);
+                    out.attempts.push(attempt);
+                    out.design = Some(d);
+                    return Ok(out);
+                }
+                Err(reason) => {
+                    attempt.certified = Some(false);
+                    attempt.failure = Some(reason.clone());
+                    out.certificate_failure = Some(reason);
+                }
+            }
+        }
+        infeasible |= attempt.status.is_infeasible();
+        out.claimed_infeasible |= attempt.status.is_infeasible() || attempt.status.is_almost_infeasible();
+        out.attempts.push(attempt);
+        if infeasible && (cfg.balanced || balance.is_identity()) {
+            break;
+        }
+    }
+    Ok(out)
+}
