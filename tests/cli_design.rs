@@ -209,5 +209,56 @@ fn large_full_designs_suggest_the_reduced_formulation() {
         let (out, err) = text(&o);
         assert!(o.status.success(), "{args:?}: {err}");
         assert_eq!(out.contains(hint), want, "{args:?}: {out}");
+        // The hint says how little the reduced gain moves with α, in the words of the help.
+        assert_eq!(out.contains(ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE), want, "{out}");
     }
+    let (help, _) = text(&run_in(dir.path(), &["design", "--help"]));
+    assert!(
+        help.replace(['\n', ' '], "")
+            .contains(&ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE.trim_end_matches('.').replace(' ', "")),
+        "{help}"
+    );
+    for doc in ["README.md", "docs/cli.md"] {
+        let t = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(doc)).unwrap();
+        assert!(
+            t.replace('\n', " ").contains(ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE),
+            "{doc}"
+        );
+    }
+}
+
+/// When no solver point certifies (the bundled plant at λ = 0.4: Clarabel fails in every
+/// configuration), the design comes from the pole-placement construction and says so: no
+/// solver, the method and its non-negative poles, never "Clarabel". (Before: summary.json
+/// said "name": "Clarabel", "status": "Constructed".)
+#[test]
+fn a_constructed_design_is_reported_as_its_own_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(
+        dir.path(),
+        &["design", "--alpha", "0.018", "--lambda", "0.4", "--out", "c"],
+    );
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("method: pole placement at poles") && out.contains("(no solver"),
+        "{out}"
+    );
+    assert!(!out.contains("solver: Clarabel"), "{out}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c/summary.json")).unwrap()).unwrap();
+    let solver = &s["solver"];
+    assert_eq!(solver["name"], "none", "{solver}");
+    assert_eq!(solver["method"], "pole placement");
+    assert_eq!(solver["status"], "Constructed");
+    let poles: Vec<f64> = solver["poles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_f64().unwrap())
+        .collect();
+    assert_eq!(poles.len(), 4);
+    assert!(poles.iter().all(|&p| (0.0..0.4f64.sqrt()).contains(&p)), "{poles:?}");
+    let last = solver["attempts"].as_array().unwrap().last().unwrap().clone();
+    assert_eq!(last["settings"]["solver"], "none");
 }

@@ -258,3 +258,61 @@ fn plot_writes_the_figures_of_each_command() {
     let o = run_in(d, &["design", "--alpha", "0.018", "--plot-size", "10x10", "--plot"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// At λ = 0.5 on the bundled plant Clarabel certifies some α and not others, so the sweep
+/// mixes solver points and constructed ones. The `method` column says which, a constructed
+/// gain does not depend on α (its eigenvalues are the same at every such α, so its finite
+/// differences are 0), and Corollary 1's finite differences are taken only between
+/// neighbours of the same method: a point whose neighbours are all of the other method has
+/// none. (Before: no method column, and differences were taken across the switch.)
+#[test]
+fn finite_differences_only_between_points_of_the_same_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "sweep",
+        "--alpha",
+        "0.005:0.05:10",
+        "--lambda",
+        "0.5",
+        "--out",
+        "s",
+        "--quiet",
+    ];
+    let o = run_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |f: &str| -> Vec<Vec<String>> {
+        let t = std::fs::read_to_string(dir.path().join("s").join(f)).unwrap();
+        let mut r = csv::Reader::from_reader(t.as_bytes());
+        r.records()
+            .map(|x| x.unwrap().iter().map(String::from).collect())
+            .collect()
+    };
+    let rows = read("sweep.csv");
+    let methods: Vec<String> = rows.iter().map(|r| r[12].clone()).collect();
+    assert!(
+        methods.iter().any(|m| m == "clarabel") && methods.iter().any(|m| m == "constructive"),
+        "the test needs both kinds: {methods:?}"
+    );
+    let eig = read("eigenvalues.csv");
+    let n = eig.len() / rows.len();
+    for (j, m) in methods.iter().enumerate() {
+        let same = |k: Option<usize>| k.and_then(|k| methods.get(k)).is_some_and(|x| x == m);
+        let has_neighbour = same(j.checked_sub(1)) || same(Some(j + 1));
+        for i in 0..n {
+            let fd = &eig[j * n + i][7];
+            assert_eq!(
+                !fd.is_empty(),
+                has_neighbour,
+                "alpha row {j} ({m}), index {i}: {fd:?} {methods:?}"
+            );
+            if m == "constructive" && has_neighbour {
+                assert_eq!(fd.parse::<f64>().unwrap(), 0.0, "row {j}, index {i}");
+            }
+        }
+    }
+    let constructed: Vec<&Vec<String>> = (0..rows.len())
+        .filter(|&j| methods[j] == "constructive")
+        .map(|j| &eig[j * n])
+        .collect();
+    assert!(constructed.windows(2).all(|w| w[0][2] == w[1][2]), "{constructed:?}");
+}

@@ -129,16 +129,17 @@ fn shape() -> impl Strategy<Value = (usize, usize, Family, u64)> {
 
 /// The most designs per family that may end without a certified point although the theory
 /// says Theorem 1 is feasible (every step, solver and fallback, failed), with the reason.
-/// Measured on the fixed seed: the full run (40 designs) has the counts in the comments.
+/// Measured on the fixed seed: the full run (40 designs: 24 Generic, 11 ScaledChain,
+/// 5 Uncontrollable) prints the table at its end; only the two ScaledChain failures below.
 fn allowed_failures(family: Family) -> usize {
     match family {
         // Controllable, well scaled: every design must certify.
         Family::Generic => 0,
         // Feasible cases (real uncontrollable modes inside √λ): must certify.
         Family::Uncontrollable { .. } => 0,
-        // Badly scaled integrator chains with n ≥ 10: Clarabel fails in every configuration
-        // and the eigenvector matrix of the placed poles is beyond the certificate
-        // (κ(Y) ≳ 1e12; docs/solver.md, "Known limits").
+        // Badly scaled integrator chains: the full run has two with n = 14 (m = 1 and 3) on
+        // which Clarabel fails in every configuration and no placed pole set gives a point
+        // the certificate accepts (exit 6; docs/solver.md, "Known limit").
         Family::ScaledChain => SCALED_CHAIN_FAILURES,
     }
 }

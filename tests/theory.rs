@@ -166,25 +166,77 @@ fn c_lqr_gain_with_real_poles_certifies_when_sqrt_lambda_covers_rho() {
     assert!(d.certificate.passed && d.certificate.spectral_radius <= lambda.sqrt());
 }
 
-/// Fastest contraction: the bisection returns a certified design with its bracket within
-/// tolerance, and — as (d) predicts for a controllable plant — it reaches far below the
-/// λ ≈ 0.5 where the SDP alone stops, because `design` falls back to a solver-free
-/// pole-placement point (src/ngd/recovery.rs) that the certificate accepts. A pole-placement
+/// Fastest contraction (docs/theory.md (d), numbers quoted there to their printed
+/// precision): Clarabel alone (the fallback off) stops at λ = 0.50, 0.46, 0.50 for
+/// α = 0.01, 0.018, 0.025, a λ that differs between α values although the feasible set does
+/// not; with the solver-free pole-placement fallback the bisection reaches 0.0054, 0.0038,
+/// 0.0050. Every result is certified with its bracket within tolerance. A pole-placement
 /// gain with ρ² = 0.25 certifies independently.
 #[test]
 fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
     let p = qube();
-    let a = ngd::min_lambda(&p, 0.018, &Default::default()).unwrap();
-    assert!(a.design.params.lambda - a.lower <= ngd::MIN_LAMBDA_TOL);
-    assert!(a.design.certificate.passed);
-    assert!(a.design.certificate.spectral_radius <= a.design.params.lambda.sqrt() + 1e-9);
-    assert!(
-        a.design.params.lambda < 0.05,
-        "bisection stopped at {}",
-        a.design.params.lambda
-    );
+    let alone = ngd::DesignOptions {
+        fallback: false,
+        ..Default::default()
+    };
+    for (alpha, solver_alone, with_fallback) in [
+        (0.01, "0.50", "0.0054"),
+        (0.018, "0.46", "0.0038"),
+        (0.025, "0.50", "0.0050"),
+    ] {
+        for (opts, want) in [(&alone, solver_alone), (&ngd::DesignOptions::default(), with_fallback)] {
+            let a = ngd::min_lambda(&p, alpha, opts).unwrap();
+            let l = a.design.params.lambda;
+            assert!(l - a.lower <= ngd::MIN_LAMBDA_TOL);
+            assert!(a.design.certificate.passed);
+            assert!(a.design.certificate.spectral_radius <= l.sqrt() + 1e-9);
+            let shown = if want.len() == 4 {
+                format!("{l:.2}")
+            } else {
+                format!("{l:.4}")
+            };
+            assert_eq!(shown, want, "alpha {alpha}, fallback {}: {l}", opts.fallback);
+            assert_eq!(
+                a.design.attempts.last().unwrap().from_solver(),
+                !opts.fallback,
+                "alpha {alpha}"
+            );
+        }
+    }
     let k = ackermann(&p.a, &p.b, &[0.5, 0.4, 0.3, 0.2]);
     assert!(ngd::certify_gain(&p, &k, NgdParams::new(0.018, 0.26).unwrap(), &Default::default()).is_ok());
+}
+
+/// docs/theory.md, numerical notes and "The design Σ is not the closed-loop covariance":
+/// at the paper's three α the eigenvalue identity holds to below 1e-13; at α = 0.018 trace
+/// Σ ≈ 6.1 and trace Σ∞ ≈ 0.64; CVXPY's min-trace(Σ) point (fixture) has trace Σ = 0.54
+/// and trace Σ∞ = 6.73 (recomputed here from its K).
+#[test]
+fn quoted_identity_error_and_traces() {
+    let p = qube();
+    for alpha in [0.01, 0.018, 0.025] {
+        let d = ngd::design(&p, NgdParams::new(alpha, 0.99).unwrap(), &Default::default()).unwrap();
+        assert!(
+            d.certificate.eigen_identity_error < 1e-13,
+            "{alpha}: {}",
+            d.certificate.eigen_identity_error
+        );
+        if alpha == 0.018 {
+            assert_eq!(format!("{:.1}", d.certificate.trace_sigma), "6.1");
+            assert_eq!(format!("{:.2}", d.certificate.trace_stationary), "0.64");
+        }
+    }
+    let fx = fixture("ngd_qube.json");
+    let case = fx["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["objective"] == "min_trace_sigma")
+        .unwrap();
+    let k = mat(&case["K"]);
+    let sinf = linalg::dlyap(&(&p.a + &p.b * &k), &p.w).unwrap();
+    assert_eq!(format!("{:.2}", mat(&case["Sigma"]).trace()), "0.54");
+    assert_eq!(format!("{:.2}", sinf.trace()), "6.73");
 }
 
 /// (a), through the conic program itself: with the spectrum pre-check of `certify_gain`
@@ -300,4 +352,38 @@ fn d_uncontrollable_modes_decide_feasibility_before_the_solver() {
     );
     // A controllable plant: feasible at every λ.
     assert_eq!(ngd::feasibility(&qube(), 1e-6), Feasibility::Feasible);
+}
+
+/// The reduced formulation returns a point whose gain barely moves with α (the sentence
+/// `ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE`, quoted in the help, README and docs/cli.md):
+/// over α = 0.005 to 0.05 on the bundled plant ‖K(α) − K(0.018)‖/‖K(0.018)‖ stays below
+/// 7.4 %, while the full formulation's reaches 52 %. Both admit the same gains (docs/solver.md).
+#[test]
+fn reduced_gain_barely_moves_with_alpha() {
+    let p = qube();
+    let alphas = [0.005, 0.01, 0.018, 0.025, 0.05];
+    let spread = |formulation| {
+        let opts = ngd::DesignOptions {
+            formulation,
+            ..Default::default()
+        };
+        let ks: Vec<DMatrix<f64>> = alphas
+            .iter()
+            .map(|&a| ngd::design(&p, NgdParams::new(a, 0.99).unwrap(), &opts).unwrap().k)
+            .collect();
+        ks.iter()
+            .map(|k| (k - &ks[2]).norm() / ks[2].norm())
+            .fold(0.0, f64::max)
+    };
+    let reduced = spread(ngd::Formulation::Reduced);
+    let full = spread(ngd::Formulation::Full);
+    assert!(
+        reduced < 0.074 && format!("{:.1}", reduced * 100.0) == "7.4",
+        "{reduced}"
+    );
+    assert_eq!(format!("{:.0}", full * 100.0), "52", "{full}");
+    assert!(
+        ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE.contains("below 7.4 %")
+            && ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE.contains("52 %")
+    );
 }

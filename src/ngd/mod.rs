@@ -208,16 +208,24 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
     if let (Some(reason), true) = (&structural, opts.spectrum_precheck) {
         return Err(Error::NotRepresentable(reason.clone()));
     }
-    // First the solver-free construction; the certificate judges it like any other point.
-    let construction = Construction {
-        label: "eigenvector basis (no solver)".into(),
-        method: "eigenvector basis",
-        poles: Vec::new(),
-        solver: "none",
-        balanced: false,
+    // First the solver-free construction (in the plant's units, then in balanced units when
+    // balancing changes anything); the certificate judges it like any other point.
+    let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
+    let scalings = match balance.is_identity() {
+        true => vec![None],
+        false => vec![None, Some(&balance)],
     };
-    if let (_, Some(d)) = construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, None) {
-        return Ok(d);
+    for scaling in scalings {
+        let construction = Construction {
+            label: "eigenvector basis (no solver)".into(),
+            method: "eigenvector basis",
+            poles: Vec::new(),
+            solver: "none",
+            balanced: scaling.is_some(),
+        };
+        if let (_, Some(d)) = construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, scaling) {
+            return Ok(d);
+        }
     }
     solve_refined(plant, params, opts, Some(k)).map_err(|e| match e {
         Error::Infeasible(m) | Error::SolverFailed(m) | Error::CertificateFailed(m) => Error::NotRepresentable(match structural {

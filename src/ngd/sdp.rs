@@ -24,6 +24,11 @@ use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+/// How little the reduced formulation's gain depends on α, as the help, the n ≥ 16 hint,
+/// README and docs/cli.md state it (measured by
+/// tests/theory.rs::reduced_gain_barely_moves_with_alpha).
+pub const REDUCED_ALPHA_NOTE: &str = "The reduced formulation's gain barely moves with α: on the bundled plant, over α = 0.005 to 0.05, ‖K(α) − K(0.018)‖/‖K(0.018)‖ stays below 7.4 % (the full formulation's reaches 52 %).";
+
 /// Which equivalent conic program is handed to Clarabel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
