@@ -224,14 +224,20 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     if let Some(a) = last {
         s += &match &a.settings {
             ngd::Step::Construction(con) => format!(
-                "method: {} at poles {} (no solver; docs/theory.md (c)){}, {:.1} ms",
+                "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
                 con.method,
-                outputs::eigen_list(
-                    &con.poles
-                        .iter()
-                        .map(|&p| nalgebra::Complex::new(p, 0.0))
-                        .collect::<Vec<_>>()
-                ),
+                match con.poles.is_empty() {
+                    true => String::new(),
+                    false => format!(
+                        " at poles {}",
+                        outputs::eigen_list(
+                            &con.poles
+                                .iter()
+                                .map(|&p| nalgebra::Complex::new(p, 0.0))
+                                .collect::<Vec<_>>()
+                        )
+                    ),
+                },
                 if con.balanced { ", built in balanced units" } else { "" },
                 a.solve_time * 1e3
             ),
