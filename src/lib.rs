@@ -1,7 +1,32 @@
-//! ngdctl: natural gradient descent (NGD) control design.
+//! ngdctl: natural gradient descent (NGD) control design, as a library behind the
+//! `ngdctl` command line.
 //!
-//! Data flows one way: plant file → [`plant::Plant`] → [`ngd::synthesize`] →
-//! [`ngd::certify`] → [`sim`] → [`export`]. The LQR baseline lives in [`riccati`].
+//! Data flows one way (docs/architecture.md):
+//!
+//! - [`plant::load`] (or [`plant::parse`] + [`plant::validate`]) gives a validated
+//!   [`plant::Plant`]: discrete-time A, B, W (continuous-time files are discretised by
+//!   [`c2d`]), names, units and x0.
+//! - [`ngd::design`] solves Theorem 1 for (α, λ): each step of [`ngd::retry_sequence`] builds
+//!   the conic program ([`ngd::sdp`]), runs the solver ([`ngd::solve`]) and hands the point to
+//!   [`ngd::certify`], which polishes it ([`ngd::polish`]) and judges it with our own checks
+//!   ([`ngd::certificate::evaluate`]); if no solver point certifies, the solver-free
+//!   construction of [`ngd::construction`] is tried. The result, [`ngd::NgdDesign`], holds
+//!   K (u = K x), Y, F, Σ, M, P, the closed-loop eigenvalues, the true covariance Σ∞, the
+//!   certificate and every attempt. [`ngd::certify_gain`] asks the same question of a given
+//!   gain; [`ngd::min_lambda`] bisects on λ; [`ngd::sweep`] maps designs over an α grid.
+//! - [`riccati::dare`] solves the DARE for the stabilizing P and the LQR gain (the baseline).
+//! - [`sim::simulate`] gives the noise-free trajectory from x0; [`metrics`] summarises it.
+//! - [`report`] holds the typed JSON documents; [`export`] writes CSV, JSON and SVG files
+//!   into an output folder atomically.
+//!
+//! ```no_run
+//! use ngdctl::ngd::{self, DesignOptions, NgdParams};
+//! let plant = ngdctl::plant::load(None)?; // the bundled QUBE-Servo 2 model
+//! let d = ngd::design(&plant, NgdParams::new(0.018, 0.99)?, &DesignOptions::default())?;
+//! assert!(d.certificate.passed);
+//! println!("K = {}", d.k); // u = K x
+//! # Ok::<(), ngdctl::Error>(())
+//! ```
 //!
 //! Sign convention everywhere: the policy is `u = K x` (the paper's). MATLAB's and
 //! python-control's `dlqr` return a gain for `u = −K x`.

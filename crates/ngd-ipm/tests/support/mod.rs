@@ -76,20 +76,24 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
     let pt = sol.point.as_ref()?;
     let chol = nalgebra::Cholesky::new(pt.y.clone())?;
     let k = chol.solve(&pt.f.transpose()).transpose();
-    let (y, f, sigma) = if polish {
-        ngd::polish(p, alpha, &k, pt.y.clone(), pt.f.clone(), pt.sigma.clone())
-    } else {
-        (pt.y.clone(), pt.f.clone(), pt.sigma.clone())
+    // The reduced formulation's M is completed by ngdctl's own rule, then the point is
+    // polished (unless asked not to) as ngdctl polishes every solver point.
+    let raw = match &pt.m {
+        Some(m) => ngd::Variables {
+            y: pt.y.clone(),
+            f: pt.f.clone(),
+            sigma: pt.sigma.clone(),
+            m: m.clone(),
+        },
+        None => ngd::sdp::complete_reduced(pt.y.clone(), pt.f.clone(), pt.sigma.clone(), &p.w, alpha),
     };
-    let m = match &pt.m {
-        Some(m) => m.clone(),
-        None => ngd::sdp::rebuild_m(&y, &sigma, &p.w, alpha),
-    };
+    let v = if polish { ngd::polish(p, alpha, &k, raw) } else { raw };
+    let (y, f, sigma, m) = (&v.y, &v.f, &v.sigma, &v.m);
     let fro = |x: &DMatrix<f64>| x.norm();
     let (a, b, w) = (&p.a, &p.b, &p.w);
-    let resid = a * &y + b * &f - &y + &sigma * (2.0 * alpha);
-    let scale = fro(a) * fro(&y) + fro(b) * fro(&f) + fro(&y) + 2.0 * alpha * fro(&sigma);
-    let z = &y - &sigma * (2.0 * alpha);
+    let resid = a * y + b * f - y + sigma * (2.0 * alpha);
+    let scale = fro(a) * fro(y) + fro(b) * fro(f) + fro(y) + 2.0 * alpha * fro(sigma);
+    let z = y - sigma * (2.0 * alpha);
     let blk = |a11: &DMatrix<f64>, a12: &DMatrix<f64>, a22: &DMatrix<f64>| {
         let n = a11.nrows();
         let mut out = DMatrix::zeros(2 * n, 2 * n);
@@ -100,25 +104,20 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
         out
     };
     let lmi_rel = [
-        lmin_rel(&blk(&(&y * lambda), &z, &y)),
-        lmin_rel(&blk(&(&sigma - w), &z, &m)),
-        lmin_rel(&blk(&m, &y, &sigma)),
+        lmin_rel(&blk(&(y * lambda), &z, y)),
+        lmin_rel(&blk(&(sigma - w), &z, m)),
+        lmin_rel(&blk(m, y, sigma)),
     ];
     let acl = a + b * &k;
     let rho = acl.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max);
-    let point = ngd::certificate::Point {
+    let problem = ngd::certificate::Problem {
         a,
         b,
         w,
         alpha,
         lambda,
-        y: &y,
-        f: &f,
-        sigma: &sigma,
-        m: &m,
-        k: &k,
     };
-    let (ngdctl_passed, ngdctl_failures) = match ngd::certificate::certify(&point, &Default::default()) {
+    let (ngdctl_passed, ngdctl_failures) = match ngd::certificate::evaluate(&problem, &v, &k, &Default::default()) {
         Ok(c) => (c.certificate.passed, c.certificate.failures()),
         Err(e) => (false, e.to_string()),
     };
