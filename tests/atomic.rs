@@ -6,21 +6,23 @@
 //! a commit, two folders) is `export::tests` in the library.
 #![cfg(unix)]
 
-
 use crate::common::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-/// Visible files of a folder and their bytes; hidden names (temporaries) separately.
+/// Visible files of a folder and their bytes; hidden names (temporaries) separately; the
+/// lock file not at all.
 fn snapshot(dir: &Path) -> (BTreeMap<String, Vec<u8>>, Vec<String>) {
     let mut files = BTreeMap::new();
     let mut hidden = Vec::new();
     for e in std::fs::read_dir(dir).unwrap() {
         let e = e.unwrap();
         let name = e.file_name().into_string().unwrap();
-        if name.starts_with('.') {
+        if name == ngdctl::export::LOCK_FILE {
+            continue;
+        } else if name.starts_with('.') {
             hidden.push(name);
         } else {
             files.insert(name, std::fs::read(e.path()).unwrap());
@@ -158,7 +160,7 @@ fn sigkill_while_replacing_a_result_leaves_the_old_result_the_new_one_or_no_mark
                 if hidden.is_empty() { "" } else { "+temporaries" }
             ))
             .or_default() += 1;
-        if mid_write >= 5 && counts.get("new").is_some() && i >= 20 || i + 1 == trials && mid_write > 0 {
+        if mid_write >= 5 && counts.contains_key("new") && i >= 20 || i + 1 == trials && mid_write > 0 {
             break;
         }
     }

@@ -18,6 +18,7 @@ mod cli_design;
 mod cli_lqr;
 mod cli_plant;
 mod cli_sweep;
+mod concurrency;
 mod corpus;
 mod design_oracle;
 mod exit_codes;

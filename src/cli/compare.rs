@@ -222,11 +222,14 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     let mut names = top.names();
     names.push("summary.json".into());
-    let summary = summary_json(&plant, &args, &cost_spec, &cost, &entries, names);
-    top.add("summary.json", json::to_string(&summary));
+    let mut summary = summary_json(&plant, &args, &cost_spec, &cost, &entries, names);
+    top.add_marker(&mut summary);
     sets.push((root.clone(), top));
 
-    export::commit_all(&sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>())?;
+    outputs::commit(
+        &args.common,
+        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
+    )?;
     outputs::print(&args.common, &summary, || {
         text(&plant, &args, &cost_spec, &entries, &root)
     })?;

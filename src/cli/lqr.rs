@@ -5,7 +5,6 @@
 use super::outputs::{self, ControllerResult};
 use super::Common;
 use crate::error::{Error, Result};
-use crate::export;
 use crate::linalg;
 use crate::plant::Plant;
 use crate::riccati::{self, DareOptions, DareSolution, LqrWeights, Method};
@@ -166,7 +165,10 @@ pub fn run(args: LqrArgs) -> Result<()> {
         let (fs, summary) = outputs::files(&result, &tr, &args.common);
         staged.push((dir, fs, summary));
     }
-    export::commit_all(&staged.iter().map(|(d, fs, _)| (d.clone(), fs)).collect::<Vec<_>>())?;
+    outputs::commit(
+        &args.common,
+        &staged.iter().map(|(d, fs, _)| (d.clone(), fs)).collect::<Vec<_>>(),
+    )?;
     let summaries: Vec<Value> = staged.iter().map(|(_, _, s)| s.clone()).collect();
     let doc = if several {
         Value::Array(summaries.clone())

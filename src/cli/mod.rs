@@ -112,6 +112,10 @@ pub struct Common {
     /// height by number of panels).
     #[arg(long, value_name = "WxH", requires = "plot")]
     pub plot_size: Option<crate::export::svg::PlotSize>,
+    /// When another ngdctl is writing an output folder, fail at once (exit code 8) instead
+    /// of waiting for it.
+    #[arg(long)]
+    pub no_wait: bool,
 }
 
 /// Largest accepted --steps (the trajectory is held in memory).

@@ -3,12 +3,12 @@
 
 use super::{Common, Format};
 use crate::error::Result;
-use crate::export::{self, csv, json, svg, FileSet};
+use crate::export::{self, csv, json, svg, FileSet, Wait};
 use crate::plant::Plant;
 use crate::sim::{self, Trajectory};
 use nalgebra::{Complex, DMatrix};
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What a controller contributes to its output folder.
 pub struct ControllerResult<'a> {
@@ -99,8 +99,6 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
             ),
         );
     }
-    let mut names = fs.names();
-    names.push("summary.json".into());
     let mut summary = json!({
         "ngdctl_version": env!("CARGO_PKG_VERSION"),
         "sign_convention": "u = K x (MATLAB's and python-control's dlqr use u = -K x)",
@@ -108,10 +106,9 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
         "gain": json::matrix(r.k),
         "closed_loop_eigenvalues": json::eigenvalues(r.eigenvalues),
         "trajectory": {"steps": common.steps, "sample_time": plant.sample_time, "x0": plant.x0.as_slice()},
-        "files": names,
     });
     merge(&mut summary, &r.summary);
-    fs.add("summary.json", json::to_string(&summary));
+    fs.add_marker(&mut summary);
     (fs, summary)
 }
 
@@ -129,8 +126,25 @@ pub fn write(r: &ControllerResult, common: &Common, default_dir: PathBuf) -> Res
     let tr = trajectory(r.plant, r.k, common.steps);
     let (fs, summary) = files(r, &tr, common);
     let dir = common.out.clone().unwrap_or(default_dir);
-    fs.commit(&dir)?;
+    commit(common, &[(dir.clone(), &fs)])?;
     Ok((dir, summary))
+}
+
+/// Commits result folders ([`export::commit_with`]). When another ngdctl is writing one of
+/// them it waits, saying so once on stderr, or with `--no-wait` fails at once (exit code 8).
+pub fn commit(common: &Common, sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
+    let notice = |dir: &Path| {
+        eprintln!(
+            "ngdctl: waiting for {} (another ngdctl is writing it)",
+            crate::error::printable(&dir.display().to_string())
+        )
+    };
+    let wait = if common.no_wait {
+        Wait::Fail
+    } else {
+        Wait::Block(&notice)
+    };
+    export::commit_with(sets, wait)
 }
 
 /// Prints either the human text (built lazily) or the JSON summary, unless --quiet. A closed

@@ -164,7 +164,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     let mut files = fs.names();
     files.push("summary.json".into());
-    let summary = json!({
+    let mut summary = json!({
         "ngdctl_version": env!("CARGO_PKG_VERSION"),
         "command": "sweep",
         "plant": outputs::plant_json(&plant),
@@ -176,13 +176,13 @@ pub fn run(args: SweepArgs) -> Result<()> {
         "rows": json_rows,
         "files": files,
     });
-    fs.add("summary.json", json::to_string(&summary));
+    fs.add_marker(&mut summary);
     let dir = args
         .common
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&plant.name).join("sweep"));
-    fs.commit(&dir)?;
+    outputs::commit(&args.common, &[(dir.clone(), &fs)])?;
     outputs::print(&args.common, &summary, || text(&points, &rows, &dir, wall))?;
     if failed > 0 {
         return Err(Error::PartialFailure(format!(

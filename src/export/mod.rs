@@ -1,19 +1,28 @@
 //! Exporters, one submodule per format, and atomic writing of result folders.
 //!
 //! A result folder is complete exactly when its `summary.json` (the [`MARKER`]) exists: the
-//! marker lists the folder's files and is the last file renamed into place. [`commit_all`]
-//! writes every file of every folder under a temporary name first (`.NAME.tmp-PID`, synced),
-//! then removes the old markers, renames the new files into place, deletes the files the old
+//! marker lists the folder's files with their sizes and SHA-256 digests
+//! ([`FileSet::add_marker`]) and is the last file renamed into place. [`commit_all`] locks
+//! every result folder first ([`lock`]: one writer per folder at a time, several folders
+//! in one fixed order), writes every file of every folder under a temporary name
+//! (`.NAME.tmp-PID`, synced), checks that each folder is still the one it locked, then
+//! removes the old markers, renames the new files into place, deletes the files the old
 //! marker listed that the new result does not have, and renames the new markers last. So a
 //! process killed at any moment leaves each folder either with its previous complete result
 //! (marker and all its files), with the new complete result, or with no marker; a visible
-//! file is always whole, from one run or the other.
+//! file is always whole, from one run or the other; and two processes writing the same
+//! folder at once leave one run's result, never a mix.
 
 pub mod csv;
 pub mod json;
+pub mod lock;
 pub mod svg;
 
+pub use lock::{Wait, LOCK_FILE};
+
 use crate::error::{Error, Result};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -38,19 +47,60 @@ impl FileSet {
     pub fn names(&self) -> Vec<String> {
         self.files.iter().map(|(n, _)| n.clone()).collect()
     }
+    /// Size and SHA-256 of every file added so far, in insertion order.
+    pub fn checksums(&self) -> Vec<Checksum> {
+        self.files
+            .iter()
+            .map(|(name, bytes)| Checksum {
+                file: name.clone(),
+                bytes: bytes.len() as u64,
+                sha256: format!("{:x}", Sha256::digest(bytes)),
+            })
+            .collect()
+    }
+    /// Adds the [`MARKER`], `summary` as JSON, after setting its `files` (every file name,
+    /// the marker last) and `checksums` (size and digest of every other file) keys; call
+    /// it after the last other file. `summary` is then exactly the marker's content.
+    pub fn add_marker(&mut self, summary: &mut serde_json::Value) {
+        let mut names = self.names();
+        names.push(MARKER.into());
+        summary["files"] = serde_json::Value::from(names);
+        summary["checksums"] = serde_json::to_value(self.checksums()).unwrap_or_default();
+        self.add(MARKER, json::to_string(summary));
+    }
     /// [`commit_all`] for this one folder.
     pub fn commit(&self, dir: &Path) -> Result<Vec<PathBuf>> {
         commit_all(&[(dir.to_path_buf(), self)])
     }
 }
 
+/// One entry of a marker's `checksums` list: a reader checks a folder with
+/// `sha256sum -c` (docs/outputs.md) to know that every file is the marker's run's.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Checksum {
+    /// File name, relative to the folder.
+    pub file: String,
+    /// Size in bytes.
+    pub bytes: u64,
+    /// SHA-256 of the file's bytes, 64 lowercase hexadecimal digits.
+    pub sha256: String,
+}
+
+/// Writes several folders as one result (see the module documentation for the order),
+/// waiting silently while another process writes one of them ([`commit_with`]).
+pub fn commit_all(sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
+    commit_with(sets, Wait::QUIET)
+}
+
 /// Writes several folders as one result (see the module documentation for the order).
 /// Before anything is written it refuses a folder, or an ancestor of one, that exists as
-/// something other than a directory, and a file name that is an existing directory. If a
-/// write fails before the first rename, the temporary files are removed and nothing else
-/// has changed. Returns the final paths, folder by folder.
-pub fn commit_all(sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
-    commit_steps(sets, &mut || true)
+/// something other than a directory, and a file name that is an existing directory; then
+/// it locks the result folders, waiting or failing as `wait` says when another process
+/// holds one. If a write fails, or a folder was removed or replaced, before the first
+/// rename, the temporary files are removed and nothing else has changed. Returns the
+/// final paths, folder by folder.
+pub fn commit_with(sets: &[(PathBuf, &FileSet)], wait: Wait) -> Result<Vec<PathBuf>> {
+    commit_steps(sets, wait, &mut || true)
 }
 
 /// One staged file: its temporary and final path.
@@ -60,17 +110,27 @@ struct Staged {
     marker: bool,
 }
 
-/// [`commit_all`] with `go` asked before each change to the file system after the folders
-/// exist; when it answers false the commit stops there without cleaning up, as a killed
-/// process would (used by the tests to check every intermediate state).
-fn commit_steps(sets: &[(PathBuf, &FileSet)], go: &mut dyn FnMut() -> bool) -> Result<Vec<PathBuf>> {
+/// [`commit_with`] with `go` asked before each change to the file system after the folders
+/// exist and are locked, and once between staging and the first rename; when it answers
+/// false the commit stops there without cleaning up, as a killed process would (used by
+/// the tests to check every intermediate state, and to change the folders meanwhile).
+fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -> bool) -> Result<Vec<PathBuf>> {
     for (dir, _) in sets {
         if let Some(p) = dir.ancestors().find(|p| p.exists()).filter(|p| !p.is_dir()) {
             return Err(Error::output(p, "exists and is not a directory"));
         }
     }
-    for (dir, fs) in sets {
+    for (dir, _) in sets {
         std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, format!("cannot create folder: {e}")))?;
+    }
+    let results: Vec<&Path> = sets
+        .iter()
+        .filter(|(_, fs)| fs.files.iter().any(|(n, _)| n == MARKER))
+        .map(|(dir, _)| dir.as_path())
+        .collect();
+    // Held until this function returns: through the last rename.
+    let locks = lock::lock_all(&results, wait)?;
+    for (dir, fs) in sets {
         for (name, _) in &fs.files {
             if dir.join(name).is_dir() {
                 return Err(Error::output(dir.join(name), "is a directory"));
@@ -107,6 +167,12 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], go: &mut dyn FnMut() -> bool) -> R
             let new: Vec<&str> = fs.files.iter().map(|(n, _)| n.as_str()).collect();
             stale.push(if has_marker { stale_files(dir, &new) } else { vec![] });
             staged.push(folder);
+        }
+        if !go() {
+            return Ok(false);
+        }
+        for l in &locks {
+            l.check()?;
         }
         Ok(true)
     })();
@@ -261,7 +327,7 @@ mod tests {
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         names.sort();
-        assert_eq!(names, ["summary.json", "x.csv"]);
+        assert_eq!(names, [LOCK_FILE, "summary.json", "x.csv"]);
         assert_eq!(std::fs::read_to_string(out.join("x.csv")).unwrap(), "1\n");
     }
 
@@ -345,7 +411,8 @@ mod tests {
             }
             let new = [result("new", &new_names), result("new", &new_names)];
             let mut steps = 0;
-            let finished = !commit_steps(&[(dirs[0].clone(), &new[0]), (dirs[1].clone(), &new[1])], &mut || {
+            let sets = [(dirs[0].clone(), &new[0]), (dirs[1].clone(), &new[1])];
+            let finished = !commit_steps(&sets, Wait::Fail, &mut || {
                 steps += 1;
                 steps <= stop
             })
@@ -362,21 +429,108 @@ mod tests {
                 let hidden: Vec<_> = std::fs::read_dir(&dirs[1])
                     .unwrap()
                     .map(|e| e.unwrap().file_name().into_string().unwrap())
-                    .filter(|n| n.starts_with('.'))
+                    .filter(|n| n.starts_with('.') && n != LOCK_FILE)
                     .collect();
                 assert!(hidden.is_empty(), "{hidden:?}");
                 break;
             }
             stop += 1;
         }
-        // 8 temporary files, 2 marker removals, 6 renames, 2 stale removals, 2 markers.
-        assert_eq!(stop, 20);
+        // 8 temporary files, the check that the folders are still there, 2 marker removals,
+        // 6 renames, 2 stale removals, 2 markers.
+        assert_eq!(stop, 21);
         let old = Some("old".to_string());
         let new = Some("new".to_string());
         assert!(seen.contains(&vec![old.clone(), old.clone()]));
         assert!(seen.contains(&vec![None, None]));
         assert!(seen.contains(&vec![new.clone(), None]));
         assert!(seen.contains(&vec![new.clone(), new.clone()]));
+    }
+
+    /// Old results in folders `a` and `b`, then a new commit of both during which `fault`
+    /// changes `a` between staging and the first rename. The commit must fail with exit
+    /// code 8 naming the folder, and leave `b` with its old result and no temporaries.
+    fn fault_between_staging_and_commit(fault: impl Fn(&Path)) -> (tempfile::TempDir, Error) {
+        let root = tempfile::tempdir().unwrap();
+        let dirs = [root.path().join("a"), root.path().join("b")];
+        let old = [result("old", &["a.csv"]), result("old", &["a.csv"])];
+        commit_all(&[(dirs[0].clone(), &old[0]), (dirs[1].clone(), &old[1])]).unwrap();
+        std::fs::write(dirs[1].join("notes.txt"), "mine").unwrap();
+        let new = [result("new", &["a.csv", "b.csv"]), result("new", &["a.csv", "b.csv"])];
+        let sets = [(dirs[0].clone(), &new[0]), (dirs[1].clone(), &new[1])];
+        let mut steps = 0;
+        let err = commit_steps(&sets, Wait::Fail, &mut || {
+            steps += 1;
+            if steps == 7 {
+                // 6 temporaries staged: the folders change before the commit starts.
+                fault(&dirs[0]);
+            }
+            true
+        })
+        .unwrap_err();
+        assert_eq!(err.exit_code(), 8);
+        assert!(
+            err.to_string()
+                .ends_with("/a: was removed or replaced while ngdctl was writing it"),
+            "{err}"
+        );
+        assert_eq!(check_folder(&dirs[1], "mine").as_deref(), Some("old"));
+        let hidden: Vec<String> = std::fs::read_dir(&dirs[1])
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n.starts_with('.') && n != LOCK_FILE)
+            .collect();
+        assert!(hidden.is_empty(), "temporaries left: {hidden:?}");
+        (root, err)
+    }
+
+    #[test]
+    fn a_folder_removed_between_staging_and_commit_fails_and_the_others_keep_their_result() {
+        let (root, _) = fault_between_staging_and_commit(|d| std::fs::remove_dir_all(d).unwrap());
+        assert!(!root.path().join("a").exists(), "the removed folder was made again");
+    }
+
+    #[test]
+    fn a_folder_replaced_by_a_file_between_staging_and_commit_fails_and_the_file_stays() {
+        let (root, _) = fault_between_staging_and_commit(|d| {
+            std::fs::remove_dir_all(d).unwrap();
+            std::fs::write(d, "a user's file").unwrap();
+        });
+        assert_eq!(std::fs::read_to_string(root.path().join("a")).unwrap(), "a user's file");
+    }
+
+    #[test]
+    fn a_folder_replaced_by_another_folder_between_staging_and_commit_fails() {
+        let (root, _) = fault_between_staging_and_commit(|d| {
+            std::fs::remove_dir_all(d).unwrap();
+            std::fs::create_dir(d).unwrap();
+        });
+        let left: Vec<_> = std::fs::read_dir(root.path().join("a")).unwrap().collect();
+        assert!(left.is_empty(), "wrote into the new folder: {left:?}");
+    }
+
+    #[test]
+    fn the_marker_lists_every_other_file_with_its_size_and_sha256() {
+        let mut fs = FileSet::new();
+        fs.add("abc.csv", "abc");
+        fs.add("empty.csv", "");
+        let mut summary = serde_json::json!({"alpha": 0.018});
+        fs.add_marker(&mut summary);
+        // FIPS 180-2 test vectors.
+        let want = serde_json::json!([
+            {"file": "abc.csv", "bytes": 3,
+             "sha256": "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"},
+            {"file": "empty.csv", "bytes": 0,
+             "sha256": "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"},
+        ]);
+        assert_eq!(summary["checksums"], want);
+        assert_eq!(
+            summary["files"],
+            serde_json::json!(["abc.csv", "empty.csv", "summary.json"])
+        );
+        let (name, bytes) = fs.files.last().unwrap();
+        assert_eq!(name, MARKER);
+        assert_eq!(serde_json::from_slice::<serde_json::Value>(bytes).unwrap(), summary);
     }
 
     #[test]

@@ -58,13 +58,17 @@ pub fn read_csv_matrix(path: &Path) -> (Vec<String>, DMatrix<f64>) {
     (header, DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
 }
 
-/// Every file below `dir`, relative paths, sorted.
+/// Every file below `dir` except the result folders' lock files, relative paths, sorted.
 pub fn tree(dir: &Path) -> Vec<String> {
     let mut out = Vec::new();
     fn walk(base: &Path, d: &Path, out: &mut Vec<String>) {
         if let Ok(rd) = std::fs::read_dir(d) {
             for e in rd.flatten() {
                 let p = e.path();
+                if e.file_name() == ngdctl::export::LOCK_FILE {
+                    // Every result folder's lock file (hidden; see export::lock).
+                    continue;
+                }
                 if p.is_dir() {
                     walk(base, &p, out);
                 } else {
