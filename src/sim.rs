@@ -1,5 +1,7 @@
-//! Closed-loop simulation: x[k+1] = (A + BK) x[k] (+ w[k]), u[k] = K x[k].
+//! Closed-loop simulation: x[k+1] = (A + BK) x[k] (+ w[k]), u[k] = K x[k], and the
+//! per-time standard deviations of x[k] and u[k] under noise (covariance propagation).
 
+use crate::plant::Plant;
 use nalgebra::{DMatrix, DVector};
 
 /// A sampled trajectory: rows are time steps k = 0..=steps.
@@ -64,6 +66,60 @@ pub fn simulate_with(
                 x += w;
             }
         }
+    }
+    Trajectory {
+        sample_time,
+        states,
+        inputs,
+    }
+}
+
+/// The noise-free trajectory of `plant` from its x0 under u = K x over `steps` steps.
+pub fn from_x0(plant: &Plant, k: &DMatrix<f64>, steps: usize) -> Trajectory {
+    simulate(&plant.a, &plant.b, k, &plant.x0, steps, plant.sample_time)
+}
+
+/// Per-time standard deviations for a `--noise` band from the stationary covariance Σ∞:
+/// σ_x = √diag Σ∞ and σ_u = √diag(K Σ∞ Kᵀ) in every row, shaped like `mean`.
+pub fn stationary_sigma(mean: &Trajectory, sigma_inf: &DMatrix<f64>, k: &DMatrix<f64>) -> Trajectory {
+    let su = k * sigma_inf * k.transpose();
+    let rows = mean.len();
+    let sx: Vec<f64> = (0..sigma_inf.nrows())
+        .map(|i| sigma_inf[(i, i)].max(0.0).sqrt())
+        .collect();
+    let suv: Vec<f64> = (0..su.nrows()).map(|i| su[(i, i)].max(0.0).sqrt()).collect();
+    Trajectory {
+        sample_time: mean.sample_time,
+        states: DMatrix::from_fn(rows, sx.len(), |_, c| sx[c]),
+        inputs: DMatrix::from_fn(rows, suv.len(), |_, c| suv[c]),
+    }
+}
+
+/// Per-time standard deviations of x[k] and u[k] = K x[k] for x[k+1] = (A+BK) x[k] + w[k],
+/// w ~ N(0, W), from a known x[0]: Σ₀ = 0, Σ_{k+1} = (A+BK) Σ_k (A+BK)ᵀ + W (tends to Σ∞).
+pub fn propagated_sigma(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    steps: usize,
+    sample_time: f64,
+) -> Trajectory {
+    let acl = a + b * k;
+    let n = a.nrows();
+    let m = b.ncols();
+    let mut states = DMatrix::zeros(steps + 1, n);
+    let mut inputs = DMatrix::zeros(steps + 1, m);
+    let mut sig = DMatrix::<f64>::zeros(n, n);
+    for step in 0..=steps {
+        let su = k * &sig * k.transpose();
+        for i in 0..n {
+            states[(step, i)] = sig[(i, i)].max(0.0).sqrt();
+        }
+        for i in 0..m {
+            inputs[(step, i)] = su[(i, i)].max(0.0).sqrt();
+        }
+        sig = &acl * &sig * acl.transpose() + w;
     }
     Trajectory {
         sample_time,

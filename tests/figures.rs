@@ -1,4 +1,4 @@
-//! The SVG figures of src/export/svg.rs: each parses as XML, carries one line per series in
+//! The SVG figures of src/export/svg/: each parses as XML, carries one line per series in
 //! every panel (recognised by the series colour) and one legend entry per series, and draws
 //! (rasterised once through resvg, the plot area has ink in the series colours).
 //!
@@ -160,7 +160,7 @@ fn noise_band_adds_one_shaded_polygon_per_series_and_panel() {
     let series: Vec<(&str, &Trajectory)> = tr.iter().map(|(l, _, t)| (l.as_str(), t)).collect();
     let band: Vec<Trajectory> = tr
         .iter()
-        .map(|(_, k, t)| svg::propagated_sigma(&p.a, &p.b, k, &p.w, t.len() - 1, p.sample_time))
+        .map(|(_, k, t)| ngdctl::sim::propagated_sigma(&p.a, &p.b, k, &p.w, t.len() - 1, p.sample_time))
         .collect();
     let out = svg::trajectory_figure(&PlantMeta::from(&p), &series, Some(&band), None);
     save("trajectory_band", &out);
@@ -186,7 +186,7 @@ fn noise_band_adds_one_shaded_polygon_per_series_and_panel() {
     assert!(texts(&doc).iter().any(|s| s == "mean ± 2σ"));
     // σ from Σ∞ is constant in time and matches √diag.
     let sinf = ngdctl::linalg::dlyap(&(&p.a + &p.b * &tr[0].1), &p.w).unwrap();
-    let st = svg::stationary_sigma(&tr[0].2, &sinf, &tr[0].1);
+    let st = ngdctl::sim::stationary_sigma(&tr[0].2, &sinf, &tr[0].1);
     assert_eq!(st.states.shape(), tr[0].2.states.shape());
     assert!((st.states[(7, 1)] - sinf[(1, 1)].sqrt()).abs() < 1e-15);
     let last = band[0].states.row(500);

@@ -111,7 +111,8 @@ pub fn run(args: CertifyArgs) -> Result<()> {
     result.summary["status"] = json!("ngd-representable");
     let mut dir = PathBuf::from("out").join(&plant.name);
     dir.push(format!("certify-alpha-{}", outputs::num_label(params.alpha)));
-    let (dir, summary) = outputs::write(&result, &args.common, dir)?;
+    let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
+    let (dir, summary) = outputs::write(&result, &tr, &args.common, dir)?;
     outputs::print(&args.common, &summary, || {
         format!(
             "gain {} IS representable in the NGD form of Theorem 1 at alpha = {}, lambda = {}\n{}",

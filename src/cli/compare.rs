@@ -12,7 +12,7 @@ use crate::metrics::{self, EmpiricalCovariance, Metrics, NoiseOptions};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::riccati::LqrWeights;
-use crate::sim::Trajectory;
+use crate::sim::{self, Trajectory};
 use crate::weights::{self, WeightSpec};
 use clap::Args;
 use nalgebra::DMatrix;
@@ -244,7 +244,7 @@ fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool,
     let bands: Vec<Trajectory> = if noise {
         entries
             .iter()
-            .map(|e| svg::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
+            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
             .collect()
     } else {
         Vec::new()
@@ -295,7 +295,7 @@ fn entry(
         Controller::Ngd(d) => (&d.k, &d.closed_loop, &d.stationary_covariance),
         Controller::Lqr(c) => (&c.solution.k, &c.closed_loop, &c.stationary_covariance),
     };
-    let trajectory = outputs::trajectory(plant, k, steps);
+    let trajectory = sim::from_x0(plant, k, steps);
     let metrics = metrics::evaluate(closed_loop, &trajectory, cost, sigma_inf)?;
     let noise = noise
         .map(|o| metrics::empirical_covariance(&plant.a, &plant.b, k, &plant.w, o))

@@ -71,7 +71,8 @@ pub fn run(args: DesignArgs) -> Result<()> {
     if let Some(info) = bisection {
         result.summary["lambda_min_bisection"] = info;
     }
-    let (dir, summary) = outputs::write(&result, &args.common, default_dir(&plant, params))?;
+    let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
+    let (dir, summary) = outputs::write(&result, &tr, &args.common, default_dir(&plant, params))?;
     outputs::print(&args.common, &summary, || {
         let mut s = text(&plant, &d, &dir);
         if let Some(b) = summary.get("lambda_min_bisection") {

@@ -161,7 +161,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
             (None, _) => default_dir(&plant, &c.spec),
         };
         let result = controller_result(&plant, c);
-        let tr = outputs::trajectory(&plant, &c.solution.k, args.common.steps);
+        let tr = crate::sim::from_x0(&plant, &c.solution.k, args.common.steps);
         let (fs, summary) = outputs::files(&result, &tr, &args.common);
         staged.push((dir, fs, summary));
     }

@@ -5,7 +5,7 @@ use super::{Common, Format};
 use crate::error::Result;
 use crate::export::{self, csv, json, svg, FileSet, Wait};
 use crate::plant::Plant;
-use crate::sim::{self, Trajectory};
+use crate::sim::Trajectory;
 use nalgebra::{Complex, DMatrix};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -26,11 +26,6 @@ pub struct ControllerResult<'a> {
     pub label: String,
     /// √λ for NGD designs: drawn as a circle on the eigenvalue map.
     pub contraction_radius: Option<f64>,
-}
-
-/// The noise-free trajectory from the plant's x0 over `steps`.
-pub fn trajectory(plant: &Plant, k: &DMatrix<f64>, steps: usize) -> Trajectory {
-    sim::simulate(&plant.a, &plant.b, k, &plant.x0, steps, plant.sample_time)
 }
 
 /// The plant block of summary.json. `time` is how the file gave the model; for a
@@ -121,10 +116,10 @@ fn merge(base: &mut Value, extra: &Value) {
     }
 }
 
-/// Writes a controller's files to `--out` or `default_dir`, and returns the folder.
-pub fn write(r: &ControllerResult, common: &Common, default_dir: PathBuf) -> Result<(PathBuf, Value)> {
-    let tr = trajectory(r.plant, r.k, common.steps);
-    let (fs, summary) = files(r, &tr, common);
+/// Writes a controller's files, with its trajectory `tr`, to `--out` or `default_dir`, and
+/// returns the folder.
+pub fn write(r: &ControllerResult, tr: &Trajectory, common: &Common, default_dir: PathBuf) -> Result<(PathBuf, Value)> {
+    let (fs, summary) = files(r, tr, common);
     let dir = common.out.clone().unwrap_or(default_dir);
     commit(common, &[(dir.clone(), &fs)])?;
     Ok((dir, summary))
