@@ -41,51 +41,7 @@ pub(super) fn stacked(
     let bottom = TICK_LEN * 2.0 + TICK_PX * 1.15 + 4.0 + LABEL_PX * 1.25 + 2.0;
     let panel_h = ((h - top - bottom - gap * (count - 1) as f64) / count as f64).max(24.0);
 
-    // y axis of every panel: range, ticks, format, description lines.
-    struct YAxis {
-        range: (f64, f64),
-        ticks: Ticks,
-        fmt: TickFormat,
-        desc: Vec<String>,
-    }
-    let ys: Vec<YAxis> = panels
-        .iter()
-        .map(|p| {
-            let vals = p
-                .lines
-                .iter()
-                .flat_map(|l| l.points.iter().map(|q| q.1))
-                .chain(p.bands.iter().flat_map(|b| b.upper.iter().chain(&b.lower).map(|q| q.1)))
-                .chain(p.hlines.iter().map(|l| l.0))
-                .filter(|v| v.is_finite());
-            let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-            let range = pad_range(lo, hi);
-            let ticks = fit_ticks(range.0, range.1, panel_h, Axis::Y);
-            let fmt = TickFormat::new(&ticks.values, ticks.step);
-            let unit = match (fmt.exp != 0, p.unit.is_empty()) {
-                (false, true) => String::new(),
-                (false, false) => format!("({})", p.unit),
-                (true, true) => format!("({})", fmt.suffix()),
-                (true, false) => format!("({} {})", fmt.suffix(), p.unit),
-            };
-            let one = if unit.is_empty() {
-                p.name.clone()
-            } else {
-                format!("{} {}", p.name, unit)
-            };
-            let desc = if text_width(&one, LABEL_PX) <= panel_h * 1.02 || unit.is_empty() {
-                vec![one]
-            } else {
-                vec![p.name.clone(), unit]
-            };
-            YAxis {
-                range,
-                ticks,
-                fmt,
-                desc,
-            }
-        })
-        .collect();
+    let ys: Vec<YAxis> = panels.iter().map(|p| y_axis(p, panel_h)).collect();
     let desc_lines = ys.iter().map(|y| y.desc.len()).max().unwrap_or(1) as f64;
     let tick_w = ys
         .iter()
@@ -151,36 +107,7 @@ pub(super) fn stacked(
                     .y_label_formatter(&yf)
                     .set_all_tick_mark_size(u(TICK_LEN) as i32)
                     .draw()?;
-                for (yv, style) in &p.hlines {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(x_range.0, *yv), (x_range.1, *yv)],
-                        style.stroke_width(u(0.9)),
-                    )))?;
-                }
-                for b in &p.bands {
-                    for (up, lo) in finite_runs_pair(&b.upper, &b.lower) {
-                        let mut poly = decimate(&up, plot_w);
-                        let mut lower = decimate(&lo, plot_w);
-                        lower.reverse();
-                        poly.extend(lower);
-                        chart.draw_series(std::iter::once(Polygon::new(poly, b.color.mix(0.12).filled())))?;
-                        // Thin edges in the series colour tell overlapping bands apart.
-                        for edge in [&up, &lo] {
-                            chart.draw_series(std::iter::once(PathElement::new(
-                                decimate(edge, plot_w),
-                                b.color.mix(0.6).stroke_width(u(0.6)),
-                            )))?;
-                        }
-                    }
-                }
-                for l in &p.lines {
-                    for run in finite_runs(&l.points) {
-                        chart.draw_series(std::iter::once(PathElement::new(
-                            decimate(&run, plot_w),
-                            l.color.stroke_width(u(l.width)),
-                        )))?;
-                    }
-                }
+                draw_series(&mut chart, p, x_range, plot_w)?;
                 frame(&chart)?;
                 for l in p.lines.iter().filter(|l| l.markers) {
                     for q in l.points.iter().filter(|q| q.0.is_finite() && q.1.is_finite()) {
@@ -216,4 +143,91 @@ pub(super) fn stacked(
         draw().expect("drawing into an in-memory SVG cannot fail");
     }
     finish(buf, size)
+}
+
+/// The y axis of one panel: range, ticks, tick format and its description lines (the
+/// name with the unit, split in two lines when one does not fit the panel's height).
+struct YAxis {
+    range: (f64, f64),
+    ticks: Ticks,
+    fmt: TickFormat,
+    desc: Vec<String>,
+}
+
+/// The [`YAxis`] of panel `p`, `panel_h` pixels high, from every finite value it draws.
+fn y_axis(p: &PanelSpec, panel_h: f64) -> YAxis {
+    let vals = p
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|q| q.1))
+        .chain(p.bands.iter().flat_map(|b| b.upper.iter().chain(&b.lower).map(|q| q.1)))
+        .chain(p.hlines.iter().map(|l| l.0))
+        .filter(|v| v.is_finite());
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let range = pad_range(lo, hi);
+    let ticks = fit_ticks(range.0, range.1, panel_h, Axis::Y);
+    let fmt = TickFormat::new(&ticks.values, ticks.step);
+    let unit = match (fmt.exp != 0, p.unit.is_empty()) {
+        (false, true) => String::new(),
+        (false, false) => format!("({})", p.unit),
+        (true, true) => format!("({})", fmt.suffix()),
+        (true, false) => format!("({} {})", fmt.suffix(), p.unit),
+    };
+    let one = if unit.is_empty() {
+        p.name.clone()
+    } else {
+        format!("{} {}", p.name, unit)
+    };
+    let desc = if text_width(&one, LABEL_PX) <= panel_h * 1.02 || unit.is_empty() {
+        vec![one]
+    } else {
+        vec![p.name.clone(), unit]
+    };
+    YAxis {
+        range,
+        ticks,
+        fmt,
+        desc,
+    }
+}
+
+/// Draws panel `p`'s reference lines, ±2σ bands (shaded, with thin edges) and lines, in
+/// that order, decimated to the plot width `plot_w`.
+fn draw_series<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, Cartesian2d<TickAxis, TickAxis>>,
+    p: &PanelSpec,
+    x_range: (f64, f64),
+    plot_w: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (yv, style) in &p.hlines {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x_range.0, *yv), (x_range.1, *yv)],
+            style.stroke_width(u(0.9)),
+        )))?;
+    }
+    for b in &p.bands {
+        for (up, lo) in finite_runs_pair(&b.upper, &b.lower) {
+            let mut poly = decimate(&up, plot_w);
+            let mut lower = decimate(&lo, plot_w);
+            lower.reverse();
+            poly.extend(lower);
+            chart.draw_series(std::iter::once(Polygon::new(poly, b.color.mix(0.12).filled())))?;
+            // Thin edges in the series colour tell overlapping bands apart.
+            for edge in [&up, &lo] {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    decimate(edge, plot_w),
+                    b.color.mix(0.6).stroke_width(u(0.6)),
+                )))?;
+            }
+        }
+    }
+    for l in &p.lines {
+        for run in finite_runs(&l.points) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                decimate(&run, plot_w),
+                l.color.stroke_width(u(l.width)),
+            )))?;
+        }
+    }
+    Ok(())
 }
