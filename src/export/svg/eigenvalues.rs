@@ -15,24 +15,8 @@ pub fn eigenvalue_map(
     circle_radius: Option<f64>,
     size: Option<PlotSize>,
 ) -> String {
-    let count = series.len();
-    let mut legend: Vec<LegendEntry> = series
-        .iter()
-        .enumerate()
-        .map(|(i, (label, _))| LegendEntry {
-            label: label.to_string(),
-            color: color(i, count),
-            glyph: Glyph::Marker(Shape::nth(i)),
-        })
-        .collect();
     let radius = circle_radius.filter(|r| r.is_finite() && *r > 0.0);
-    if let Some(r) = radius {
-        legend.push(LegendEntry {
-            label: format!("|z| = {}", fmt_short(r)),
-            color: DASHED,
-            glyph: Glyph::Line,
-        });
-    }
+    let legend = legend_entries(series, radius);
     let finite: Vec<Complex<f64>> = series
         .iter()
         .flat_map(|(_, e)| e.iter().copied())
@@ -61,22 +45,7 @@ pub fn eigenvalue_map(
     let top = 4.0 + legend_layout.height;
     // The detail view: equal aspect, as wide as the disk's plot area, 60–150 px tall.
     let mut plot_w = w - left - right;
-    let detail_view = |plot_w: f64| {
-        detail.map(|(x0, x1, y0, y1)| {
-            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-            let (mut dx, mut dy) = (x1 - x0, y1 - y0);
-            let mut ph = plot_w * dy / dx;
-            if ph < 60.0 {
-                ph = 60.0;
-                dy = dx * ph / plot_w;
-            } else if ph > 150.0 {
-                ph = 150.0;
-                dx = dy * plot_w / ph;
-            }
-            ((cx - dx / 2.0, cx + dx / 2.0), (cy - dy / 2.0, cy + dy / 2.0), ph)
-        })
-    };
-    let mut view = detail_view(plot_w);
+    let mut view = detail_view(detail, plot_w);
     let mut det_ticks = None;
     if let Some((xr, yr, ph)) = view {
         let xt = fit_ticks(xr.0, xr.1, plot_w, Axis::X);
@@ -88,7 +57,7 @@ pub fn eigenvalue_map(
         tick_w = tick_w.max(widest(&yt, &yf));
         left = 3.0 + LABEL_PX * 1.25 + 4.0 + tick_w + TICK_LEN * 2.0;
         plot_w = w - left - right;
-        view = detail_view(plot_w);
+        view = detail_view(detail, plot_w);
         det_ticks = Some((xt, yt, xf, yf));
     }
     let det_h = view.map_or(0.0, |v| gap + v.2 + bottom);
@@ -156,6 +125,50 @@ pub fn eigenvalue_map(
         draw().expect("drawing into an in-memory SVG cannot fail");
     }
     finish(buf, size)
+}
+
+/// One legend entry per series (its colour and marker shape), and the circle |z| = radius.
+fn legend_entries(series: &[(&str, &[Complex<f64>])], radius: Option<f64>) -> Vec<LegendEntry> {
+    let count = series.len();
+    let mut legend: Vec<LegendEntry> = series
+        .iter()
+        .enumerate()
+        .map(|(i, (label, _))| LegendEntry {
+            label: label.to_string(),
+            color: color(i, count),
+            glyph: Glyph::Marker(Shape::nth(i)),
+        })
+        .collect();
+    if let Some(r) = radius {
+        legend.push(LegendEntry {
+            label: format!("|z| = {}", fmt_short(r)),
+            color: DASHED,
+            glyph: Glyph::Line,
+        });
+    }
+    legend
+}
+
+/// The detail pane's x range, y range and plot height in pixels.
+type DetailView = ((f64, f64), (f64, f64), f64);
+
+/// The detail pane's x range, y range and plot height for the region `detail`
+/// (x0, x1, y0, y1) in a plot `plot_w` pixels wide: equal aspect, 60–150 px tall, the
+/// region widened in the direction the height limit leaves free.
+fn detail_view(detail: Option<(f64, f64, f64, f64)>, plot_w: f64) -> Option<DetailView> {
+    detail.map(|(x0, x1, y0, y1)| {
+        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let (mut dx, mut dy) = (x1 - x0, y1 - y0);
+        let mut ph = plot_w * dy / dx;
+        if ph < 60.0 {
+            ph = 60.0;
+            dy = dx * ph / plot_w;
+        } else if ph > 150.0 {
+            ph = 150.0;
+            dx = dy * plot_w / ph;
+        }
+        ((cx - dx / 2.0, cx + dx / 2.0), (cy - dy / 2.0, cy + dy / 2.0), ph)
+    })
 }
 
 /// The region the detail panel shows, or None when the dominant eigenvalues already spread
