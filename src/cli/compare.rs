@@ -12,7 +12,7 @@ use crate::metrics::{self, EmpiricalCovariance, Metrics, NoiseOptions};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::riccati::LqrWeights;
-use crate::sim::Trajectory;
+use crate::sim::{self, Trajectory};
 use crate::weights::{self, WeightSpec};
 use clap::Args;
 use nalgebra::DMatrix;
@@ -222,11 +222,14 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     let mut names = top.names();
     names.push("summary.json".into());
-    let summary = summary_json(&plant, &args, &cost_spec, &cost, &entries, names);
-    top.add("summary.json", json::to_string(&summary));
+    let mut summary = summary_json(&plant, &args, &cost_spec, &cost, &entries, names);
+    top.add_marker(&mut summary);
     sets.push((root.clone(), top));
 
-    export::commit_all(&sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>())?;
+    outputs::commit(
+        &args.common,
+        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
+    )?;
     outputs::print(&args.common, &summary, || {
         text(&plant, &args, &cost_spec, &entries, &root)
     })?;
@@ -241,7 +244,7 @@ fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool,
     let bands: Vec<Trajectory> = if noise {
         entries
             .iter()
-            .map(|e| svg::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
+            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
             .collect()
     } else {
         Vec::new()
@@ -292,7 +295,7 @@ fn entry(
         Controller::Ngd(d) => (&d.k, &d.closed_loop, &d.stationary_covariance),
         Controller::Lqr(c) => (&c.solution.k, &c.closed_loop, &c.stationary_covariance),
     };
-    let trajectory = outputs::trajectory(plant, k, steps);
+    let trajectory = sim::from_x0(plant, k, steps);
     let metrics = metrics::evaluate(closed_loop, &trajectory, cost, sigma_inf)?;
     let noise = noise
         .map(|o| metrics::empirical_covariance(&plant.a, &plant.b, k, &plant.w, o))
