@@ -8,6 +8,7 @@
 
 mod common;
 
+use common::mat;
 use common::{root, write_accuracy};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;
@@ -15,7 +16,6 @@ use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::time::Duration;
-use common::mat;
 
 fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
     let qube = ngdctl::plant::load(None).unwrap();
@@ -26,6 +26,7 @@ fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
         LqrWeights {
             q: DMatrix::identity(4, 4),
             r: DMatrix::identity(1, 1),
+            n: None,
         },
     )];
     let text =
@@ -36,6 +37,7 @@ fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
         let w = LqrWeights {
             q: DMatrix::identity(n, n) * c["q"].as_f64().unwrap(),
             r: DMatrix::identity(m, m) * c["r"].as_f64().unwrap(),
+            n: None,
         };
         v.push((c["name"].as_str().unwrap().to_string(), mat(&c["A"]), mat(&c["B"]), w));
     }

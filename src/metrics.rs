@@ -72,9 +72,10 @@ pub fn control_energy(tr: &Trajectory) -> f64 {
     tr.inputs.iter().map(|u| u * u).sum()
 }
 
-/// Quadratic cost Σ_{k=0}^{N} x[k]ᵀ Q x[k] + u[k]ᵀ R u[k] (sum over samples; the units are
-/// those the weights give it). For an LQR gain designed with the same (Q, R) this tends to
-/// x0ᵀ P x0 as N → ∞. Q must be n×n and R m×m.
+/// Quadratic cost Σ_{k=0}^{N} x[k]ᵀ Q x[k] + 2 x[k]ᵀ N u[k] + u[k]ᵀ R u[k] (sum over samples;
+/// the units are those the weights give it; no N term when N is absent). For an LQR gain
+/// designed with the same (Q, R, N) this tends to x0ᵀ P x0 as N → ∞. Q must be n×n, R m×m
+/// and N n×m.
 pub fn quadratic_cost(tr: &Trajectory, cost: &LqrWeights) -> Result<f64> {
     let (n, m) = (tr.states.ncols(), tr.inputs.ncols());
     if cost.q.shape() != (n, n) || cost.r.shape() != (m, m) {
@@ -89,7 +90,18 @@ pub fn quadratic_cost(tr: &Trajectory, cost: &LqrWeights) -> Result<f64> {
     // Σ_k x_kᵀ Q x_k = Σ_{ij} Q_ij (XᵀX)_ij with X the (N+1)×n sample matrix.
     let xx = tr.states.transpose() * &tr.states;
     let uu = tr.inputs.transpose() * &tr.inputs;
-    Ok(cost.q.component_mul(&xx).sum() + cost.r.component_mul(&uu).sum())
+    let cross = match &cost.n {
+        Some(nm) if nm.shape() == (n, m) => 2.0 * nm.component_mul(&(tr.states.transpose() * &tr.inputs)).sum(),
+        Some(nm) => {
+            return Err(Error::Usage(format!(
+                "cost weights: N is {}x{}, expected {n}x{m}",
+                nm.nrows(),
+                nm.ncols()
+            )))
+        }
+        None => 0.0,
+    };
+    Ok(cost.q.component_mul(&xx).sum() + cost.r.component_mul(&uu).sum() + cross)
 }
 
 /// Every deterministic metric of one controller.
@@ -306,11 +318,13 @@ mod tests {
         let cost = LqrWeights {
             q: DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 3.0]),
             r: DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 10.0]),
+            n: None,
         };
         assert!((quadratic_cost(&tr, &cost).unwrap() - (18.0 + 1.75 + 19.0 + 40.0)).abs() < 1e-13);
         let bad = LqrWeights {
             q: DMatrix::identity(3, 3),
             r: DMatrix::identity(2, 2),
+            n: None,
         };
         let e = quadratic_cost(&tr, &bad).unwrap_err().to_string();
         assert!(e.contains("Q is 3x3") && e.contains("expected 2x2"), "{e}");
@@ -323,6 +337,7 @@ mod tests {
         let w = LqrWeights {
             q: scalar(2.0),
             r: scalar(3.0),
+            n: None,
         };
         let sol = crate::riccati::dare(&a, &b, &w, Default::default(), &Default::default()).unwrap();
         let tr = sim::simulate(&a, &b, &sol.k, &DVector::from_element(1, 0.7), 400, 0.01);
@@ -338,6 +353,7 @@ mod tests {
         let cost = LqrWeights {
             q: scalar(1.0),
             r: scalar(1.0),
+            n: None,
         };
         let sigma = scalar(4.0 / 3.0);
         let m = evaluate(&(&a + &b * &k), &tr, &cost, &sigma).unwrap();

@@ -62,6 +62,20 @@ pub struct Plant {
     /// For a `time = "continuous"` file: the given Ac, Bc, Wc from which a, b, w were
     /// obtained by zero-order hold; `None` for a discrete-time file.
     pub discretisation: Option<Discretisation>,
+    /// The file's `[lqr.NAME]` weight tables, sorted by name (shapes and definiteness are
+    /// checked where they are used, by `weights`).
+    pub lqr: Vec<NamedWeights>,
+}
+
+/// One `[lqr.NAME]` table: LQR weights kept with the plant (`--lqr NAME`). A missing Q or R
+/// is the identity, a missing N zero; a number s means s·I.
+#[derive(Debug, Clone, Default)]
+pub struct NamedWeights {
+    /// NAME, from a-z 0-9 _ - (it names the output folder lqr-NAME).
+    pub name: String,
+    pub q: Option<MatrixOrScalar>,
+    pub r: Option<MatrixOrScalar>,
+    pub n: Option<Vec<Vec<f64>>>,
 }
 
 impl Plant {
@@ -91,6 +105,7 @@ pub struct PlantSpec {
     pub state_units: Option<Vec<String>>,
     pub input_units: Option<Vec<String>>,
     pub x0: Option<Vec<f64>>,
+    pub lqr: Vec<NamedWeights>,
 }
 
 /// `W` may be a matrix or a scalar s meaning s·I.
@@ -113,6 +128,7 @@ const KNOWN_FIELDS: &[&str] = &[
     "state_units",
     "input_units",
     "x0",
+    "lqr",
 ];
 
 /// Reads and validates a plant file; `None` means the bundled QUBE-Servo 2 model.
@@ -204,7 +220,70 @@ pub fn parse(text: &str, origin: &str) -> Result<PlantSpec> {
         state_units: f.strings("state_units")?,
         input_units: f.strings("input_units")?,
         x0: f.vector("x0")?,
+        lqr: lqr_tables(&table, origin)?,
     })
+}
+
+/// The optional `[lqr.NAME]` tables, each with Q, R (a matrix or a number) and N (a matrix).
+fn lqr_tables(table: &toml::Table, origin: &str) -> Result<Vec<NamedWeights>> {
+    let Some(v) = table.get("lqr") else {
+        return Ok(Vec::new());
+    };
+    let err = |field: &str, problem: String| Error::plant(origin, field, problem);
+    let lqr = v
+        .as_table()
+        .ok_or_else(|| err("lqr", format!("expected tables [lqr.NAME], found {}", type_name(v))))?;
+    let mut out = Vec::new();
+    for (name, t) in lqr {
+        let field = format!("lqr.{name}");
+        if name.is_empty()
+            || name.len() > 64
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || "_-".contains(c))
+        {
+            return Err(err(
+                &field,
+                "the name must be 1 to 64 characters from a-z 0-9 _ - (it names the folder lqr-NAME)".into(),
+            ));
+        }
+        let t = t
+            .as_table()
+            .ok_or_else(|| err(&field, format!("expected a table with Q, R, N, found {}", type_name(t))))?;
+        if let Some(k) = t.keys().find(|k| !["Q", "R", "N"].contains(&k.as_str())) {
+            return Err(err(&format!("{field}.{k}"), "unknown key (expected Q, R or N)".into()));
+        }
+        let f = Fields { table: t, origin };
+        let weight = |key: &str| -> Result<Option<MatrixOrScalar>> {
+            let path = format!("{field}.{key}");
+            match t.get(key) {
+                Some(v) if v.is_integer() || v.is_float() => Ok(Some(MatrixOrScalar::Scalar(f.to_f64(&path, v)?))),
+                _ => f
+                    .matrix(key)
+                    .map(|m| m.map(MatrixOrScalar::Matrix))
+                    .map_err(|e| prefixed(e, &field)),
+            }
+        };
+        out.push(NamedWeights {
+            name: name.clone(),
+            q: weight("Q")?,
+            r: weight("R")?,
+            n: f.matrix("N").map_err(|e| prefixed(e, &field))?,
+        });
+    }
+    Ok(out)
+}
+
+/// A plant-file error on a key of `[lqr.NAME]` names the full path `lqr.NAME.KEY`.
+fn prefixed(e: Error, table: &str) -> Error {
+    match e {
+        Error::Plant { file, field, problem } => Error::Plant {
+            file,
+            field: format!("{table}.{field}"),
+            problem,
+        },
+        e => e,
+    }
 }
 
 /// 1-based line and column of a byte offset.
@@ -508,6 +587,7 @@ pub fn validate(spec: PlantSpec, origin: &str) -> Result<Plant> {
         origin: origin.to_string(),
         warnings,
         discretisation,
+        lqr: spec.lqr,
     })
 }
 
@@ -796,6 +876,7 @@ mod tests {
         let w = crate::riccati::LqrWeights {
             q: DMatrix::identity(2, 2),
             r: DMatrix::identity(1, 1),
+            n: None,
         };
         let d = crate::riccati::dare(&a, &b, &w, crate::riccati::Method::Doubling, &Default::default()).unwrap_err();
         assert_eq!(d.to_string(), e);

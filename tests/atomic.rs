@@ -6,7 +6,6 @@
 //! a commit, two folders) is `export::tests` in the library.
 #![cfg(unix)]
 
-
 use crate::common::*;
 use std::collections::BTreeMap;
 use std::path::Path;

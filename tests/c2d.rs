@@ -5,7 +5,6 @@
 //!
 //! Error measure throughout: relative max-norm error max|X − X_ref| / max|X_ref|.
 
-
 use crate::common::{fixture, mat};
 use nalgebra::DMatrix;
 use ngdctl::c2d;

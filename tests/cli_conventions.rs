@@ -2,9 +2,8 @@
 //! completions, the man page, colour only when allowed, --format json printing exactly one
 //! JSON document on stdout for every command, and docs/cli.md naming every option.
 
-
-use clap::CommandFactory;
 use crate::common::{assert_clean_failure, bin, run_in, text};
+use clap::CommandFactory;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;

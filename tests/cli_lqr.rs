@@ -377,12 +377,33 @@ fn compare_cost_weights_and_alpha_list() {
             "--lqr",
             "Q=I,R=1",
             "--cost",
-            "Q=diag(0,1,0,0),R=0",
+            "Q=diag(0,1,0,0),R=1,N=[[0],[0.5],[0],[0]]",
+            "--steps",
+            "5000",
             "--out",
             "d",
+            "-q",
         ],
     );
-    assert_eq!(o.status.code(), Some(2), "R = 0 is refused by the spec parser");
+    assert!(o.status.success(), "{}", text(&o).1);
+    // The cost with a cross term: Σ d² + 2·0.5·d·u + u².
+    let (h3, rows3) = read_csv_rows(&dir.path().join("d/metrics.csv"));
+    let (_, traj) = read_csv_rows(&dir.path().join("d/trajectories.csv"));
+    let want: f64 = traj
+        .iter()
+        .filter(|r| r[0] == "lqr-q1i-r1")
+        .map(|r| {
+            let (d, u): (f64, f64) = (r[4].parse().unwrap(), r[7].parse().unwrap());
+            d * d + d * u + u * u
+        })
+        .sum();
+    let got = num(&h3, &rows3, "lqr-q1i-r1", "quadratic_cost");
+    assert!((got - want).abs() <= 1e-12 * want, "{got} vs {want}");
+    let s = json_file(&dir.path().join("d/summary.json"));
+    assert_eq!(
+        mat(&s["cost"]["N"]),
+        DMatrix::from_column_slice(4, 1, &[0.0, 0.5, 0.0, 0.0])
+    );
     let o = run_in(
         dir.path(),
         &[
@@ -475,29 +496,51 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::write(d.join("a_file"), "x").unwrap();
+    std::fs::write(d.join("nan.csv"), "1,nan\nnan,1\n").unwrap();
     let cases: &[(&[&str], i32, &str)] = &[
         (
             &["lqr", "--lqr", "Q=I,R=abc"],
             2,
-            "--lqr \"Q=I,R=abc\": R: expected a number, I, s*I or diag(...), found \"abc\" at column 7",
+            "--lqr \"Q=I,R=abc\": R: expected a number, I, s*I, diag(...), a matrix [[...]] or @FILE, found \"abc\" at column 7",
         ),
         (
             &["lqr", "--lqr", "S=1"],
             2,
-            "--lqr \"S=1\": unknown key \"S\" at column 1 (expected Q or R)",
+            "--lqr \"S=1\": unknown key \"S\" at column 1 (expected Q, R or N)",
         ),
         (&["lqr", "--lqr", "Q=I,Q=2I"], 2, "Q: given twice (columns 1 and 5)"),
         (&["lqr", "--lqr", "Q="], 2, "Q: empty value at column 3"),
         (
             &["lqr", "--lqr", "Q=-1"],
             2,
-            "Q: entries must be ≥ 0, found -1 at column 3",
+            "Q: s·I and diag entries must be ≥ 0, found -1 at column 3",
         ),
         (
-            &["lqr", "--lqr", "R=0"],
+            &["lqr", "--lqr", "R=-1"],
             2,
-            "R: entries must be > 0, found 0 at column 3",
+            "R: s·I and diag entries must be ≥ 0, found -1 at column 3",
         ),
+        (
+            &["lqr", "--lqr", "Q=[[1,2,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"],
+            2,
+            "Q is not symmetric",
+        ),
+        (
+            &["lqr", "--lqr", "Q=[[1,2,0,0],[2,1,0,0],[0,0,1,0],[0,0,0,1]]"],
+            2,
+            "Q is not positive semidefinite",
+        ),
+        (
+            &["lqr", "--lqr", "N=[[2],[0],[0],[0]]"],
+            2,
+            "the joint weight [[Q, N], [Nᵀ, R]] is not positive semidefinite",
+        ),
+        (&["lqr", "--lqr", "Q=[[1,0],[0,1]]"], 2, "Q is 2x2, expected 4x4"),
+        (&["lqr", "--lqr", "N=[[1,0,0,0]]"], 2, "N is 1x4, expected 4x1"),
+        (&["lqr", "--lqr", "Q=[[1,nan]]"], 2, "Q: expected a number in a matrix row"),
+        (&["lqr", "--lqr", "Q=@nan.csv"], 2, "Q: nan.csv: line 1, column 2: NaN is not finite"),
+        (&["lqr", "--lqr", "Q=@missing.csv"], 2, "Q: cannot read missing.csv: no such file"),
+        (&["lqr", "--lqr", "fast"], 2, "<bundled qube_servo2> has no [lqr.fast] table (it has none)"),
         (
             &["lqr", "--lqr", "Q=diag(1,2"],
             2,
@@ -526,14 +569,14 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
         ),
         (
             &["lqr", "--lqr", "Q=diag(0,1,1,1)"],
-            2,
+            5,
             "Q does not observe the unit-circle mode at 1.000000",
         ),
         (&["lqr"], 2, "--lqr"),
         (
-            &["lqr", "--lqr", "Q=I", "--riccati", "newton"],
+            &["lqr", "--lqr", "Q=I", "--riccati", "qz"],
             2,
-            "invalid value 'newton'",
+            "invalid value 'qz'",
         ),
         (
             &["lqr", "missing.toml", "--lqr", "Q=I"],
@@ -558,7 +601,7 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
         (
             &["compare", "--cost", "Q=x"],
             2,
-            "--cost \"Q=x\": Q: expected a number, I, s*I or diag(...), found \"x\" at column 3",
+            "--cost \"Q=x\": Q: expected a number, I, s*I, diag(...), a matrix [[...]] or @FILE, found \"x\" at column 3",
         ),
         (
             &["compare", "--cost", "R=diag(1,2)"],
@@ -594,8 +637,13 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
         // Fails after the NGD designs and the first LQR: still nothing written.
         (
             &["compare", "--lqr", "Q=I,R=1", "--lqr", "Q=diag(0,1,1,1)"],
-            2,
+            5,
             "Q does not observe the unit-circle mode",
+        ),
+        (
+            &["compare", "--cost", "Q=[[1,2,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"],
+            2,
+            "--cost \"Q=[[1,2,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],R=I\": Q is not symmetric",
         ),
         (
             &["compare", "--lqr", "Q=I,R=1", "--out", "a_file"],
@@ -622,6 +670,179 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
     for (args, code, want) in cases {
         assert_clean_failure(d, args, *code, want);
         assert!(!d.join("out").exists(), "{args:?} wrote output");
-        assert_eq!(tree(d), ["a_file"], "{args:?} wrote files");
+        assert_eq!(tree(d), ["a_file", "nan.csv"], "{args:?} wrote files");
     }
+}
+
+/// A darex.json case by name.
+fn darex(name: &str) -> Value {
+    fixture("darex.json")["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap()
+        .clone()
+}
+
+/// A plant file with the case's A and B (W = I), plus `extra` TOML.
+fn plant_file(dir: &Path, c: &Value, extra: &str) -> String {
+    let m = |v: &Value| serde_json::to_string(v).unwrap();
+    let text = format!(
+        "name = \"p\"\nsample_time = 0.1\nA = {}\nB = {}\nW = 1\n{extra}",
+        m(&c["A"]),
+        m(&c["B"])
+    );
+    std::fs::write(dir.join("p.toml"), text).unwrap();
+    "p.toml".into()
+}
+
+/// Runs `ngdctl lqr` successfully and returns the one folder it wrote and its summary.
+fn lqr_folder(dir: &Path, args: &[&str]) -> (std::path::PathBuf, Value) {
+    let o = run_in(dir, args);
+    let (_, err) = text(&o);
+    assert!(o.status.success(), "{args:?}: {err}");
+    let root = dir.join("out/p");
+    let mut folders: Vec<String> = tree(&root)
+        .iter()
+        .map(|f| f.split('/').next().unwrap().to_string())
+        .collect();
+    folders.dedup();
+    assert_eq!(folders.len(), 1, "{folders:?}");
+    let folder = root.join(&folders[0]);
+    let summary = json_file(&folder.join("summary.json"));
+    (folder, summary)
+}
+
+#[test]
+fn full_q_matches_scipy_on_darex_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = darex("scipy_case_4"); // DAREX 1: Q = [[9, 6], [6, 4]], R = 1.
+    let plant = plant_file(dir.path(), &c, "");
+    let (folder, s) = lqr_folder(dir.path(), &["lqr", &plant, "--lqr", "Q=[[9,6],[6,4]],R=1"]);
+    let label = folder.file_name().unwrap().to_string_lossy().to_string();
+    assert!(
+        label.starts_with("lqr-qm") && label.ends_with("-r1") && label.len() == 17,
+        "{label}"
+    );
+    let mut want: Vec<String> = LQR_FILES.iter().map(|s| s.to_string()).collect();
+    want.push("q.csv".into());
+    want.sort();
+    assert_eq!(tree(&folder), want);
+    let (_, q) = read_csv_matrix(&folder.join("q.csv"));
+    assert_eq!(q, mat(&c["Q"]));
+    assert_eq!(mat(&s["weights"]["Q"]), mat(&c["Q"]));
+    assert_eq!(s["weights"]["spec"], "Q=[[9,6],[6,4]],R=I");
+    assert_eq!(s["weights"]["origin"], "inline");
+    assert!(s["weights"]["N"].is_null());
+    let (_, p) = read_csv_matrix(&folder.join("p.csv"));
+    assert!(
+        rel(&p, &mat(&c["P_scipy"])) <= 1e-9,
+        "{:e}",
+        rel(&p, &mat(&c["P_scipy"]))
+    );
+    assert_eq!(s["dare"]["method"], "doubling");
+    assert!(s["dare"]["residual"].as_f64().unwrap() <= 1e-12);
+    // The same run again: the same folder (deterministic label).
+    let (again, _) = lqr_folder(dir.path(), &["lqr", &plant, "--lqr", "Q=[[9,6],[6,4]],R=1"]);
+    assert_eq!(again, folder);
+}
+
+#[test]
+fn singular_r_is_solved_and_the_report_names_the_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = darex("scipy_case_6"); // DAREX 3: Q = diag(0, 1), R = 0.
+    let plant = plant_file(dir.path(), &c, "");
+    let o = run_in(dir.path(), &["lqr", &plant, "--lqr", "Q=diag(0,1),R=0"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("DARE: doubling did not give the stabilizing solution"),
+        "{out}"
+    );
+    assert!(out.contains("DARE (newton):"), "{out}");
+    let folder = dir.path().join("out/p/lqr-qdiag0_1-r0");
+    let s = json_file(&folder.join("summary.json"));
+    assert_eq!(s["dare"]["method"], "newton");
+    assert_eq!(s["dare"]["requested_method"], "doubling");
+    assert!(
+        s["dare"]["fallback_reason"].as_str().unwrap().contains("R is singular"),
+        "{s}"
+    );
+    assert!(s["dare"]["residual"].as_f64().unwrap() <= 1e-13);
+    let (_, p) = read_csv_matrix(&folder.join("p.csv"));
+    assert!(rel(&p, &mat(&c["P_scipy"])) <= 1e-9);
+    // Diagonal weights: no q.csv.
+    assert_eq!(tree(&folder), LQR_FILES);
+}
+
+#[test]
+fn weights_from_files_with_cross_term_match_python_control() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let c = darex("qube_cross");
+    let plant = plant_file(d, &c, "");
+    let csv = |name: &str, v: &Value| {
+        let m = mat(v);
+        let rows: Vec<String> = m
+            .row_iter()
+            .map(|r| r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(","))
+            .collect();
+        std::fs::write(d.join(name), format!("{}\n", rows.join("\n"))).unwrap();
+    };
+    csv("q.csv", &c["Q"]);
+    csv("n.csv", &c["N"]);
+    std::fs::write(d.join("r.toml"), "R = [[1.0]]\n").unwrap();
+    for method in ["doubling", "plain", "newton"] {
+        let (folder, s) = lqr_folder(
+            d,
+            &[
+                "lqr",
+                &plant,
+                "--lqr",
+                "Q=@q.csv,R=@r.toml,N=@n.csv",
+                "--riccati",
+                method,
+            ],
+        );
+        assert_eq!(s["weights"]["origin"], "file");
+        assert_eq!(s["weights"]["spec"], "Q=@q.csv,R=@r.toml,N=@n.csv");
+        assert_eq!(mat(&s["weights"]["N"]), mat(&c["N"]));
+        assert_eq!(s["dare"]["method"], method);
+        let (_, k) = read_csv_matrix(&folder.join("gain.csv"));
+        let dk = rel(&(-&k), &mat(&c["K_python"]));
+        assert!(dk <= 1e-9, "{method}: −K vs python-control dlqr(A, B, Q, R, N): {dk:e}");
+        std::fs::remove_dir_all(d.join("out")).unwrap();
+    }
+}
+
+#[test]
+fn plant_file_weights_and_the_unobserved_unstable_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = darex("unobserved_unstable_mode");
+    let tables = "[lqr.blind]\nQ = [[0, 0], [0, 1]]\nR = 1\n";
+    let plant = plant_file(dir.path(), &c, tables);
+    let (folder, s) = lqr_folder(dir.path(), &["lqr", &plant, "--lqr", "blind"]);
+    assert_eq!(folder.file_name().unwrap(), "lqr-blind");
+    assert_eq!(s["weights"]["origin"], "plant");
+    assert_eq!(s["dare"]["method"], "newton");
+    let (_, p) = read_csv_matrix(&folder.join("p.csv"));
+    assert!(rel(&p, &mat(&c["P_scipy"])) <= 1e-9);
+    let (_, eig) = read_csv_matrix(&folder.join("closed_loop_eigenvalues.csv"));
+    let mut re: Vec<f64> = eig.column(0).iter().copied().collect();
+    re.sort_by(f64::total_cmp);
+    assert_eq!(format!("{:.3} {:.3}", re[0], re[1]), "0.234 0.667");
+    // The same weights inline give the same numbers in their own folder.
+    let o = run_in(dir.path(), &["lqr", &plant, "--lqr", "Q=diag(0,1),R=1"]);
+    assert!(o.status.success());
+    let (_, p2) = read_csv_matrix(&dir.path().join("out/p/lqr-qdiag0_1-r1/p.csv"));
+    assert!(rel(&p2, &p) <= 1e-12);
+    // A bad table is a usage error naming the table.
+    let bad = plant_file(dir.path(), &c, "[lqr.bad]\nQ = [[1, 2], [0, 1]]\n");
+    assert_clean_failure(
+        dir.path(),
+        &["lqr", &bad, "--lqr", "bad"],
+        2,
+        "--lqr \"bad\" ([lqr.bad] in p.toml): Q is not symmetric",
+    );
 }

@@ -2,7 +2,6 @@
 //! designed end to end. References: numpy's PBH margin, controllability rank and open-loop
 //! spectral radius in tests/fixtures/dare.json, and closed forms.
 
-
 use crate::common::{assert_clean_failure, fixture, mat, run_in, text, tree};
 use nalgebra::DMatrix;
 use serde_json::Value;

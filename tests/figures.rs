@@ -22,6 +22,7 @@ fn designs(p: &Plant) -> Vec<(String, DMatrix<f64>)> {
             let w = LqrWeights {
                 q: DMatrix::identity(4, 4),
                 r: DMatrix::from_element(1, 1, r),
+                n: None,
             };
             let sol = riccati::dare(&p.a, &p.b, &w, Method::Doubling, &DareOptions::default()).unwrap();
             (format!("LQR R = {r}"), sol.k)

@@ -33,6 +33,7 @@ fn cases() -> Vec<Case> {
             w: LqrWeights {
                 q: mat(&c["Q"]),
                 r: mat(&c["R"]),
+                n: None,
             },
             p: mat(&c["P"]),
             k: mat(&c["K"]),

@@ -201,6 +201,7 @@ proptest! {
         let weights = LqrWeights {
             q: c.transpose() * &c,
             r: d.transpose() * &d + DMatrix::identity(m, m) * 0.1,
+            n: None,
         };
         let opts = DareOptions::default();
         let sol = riccati::dare(&a, &b, &weights, method, &opts);

@@ -60,10 +60,7 @@ fn fifty_random_plants_all_end_certified() {
     };
     // The reduced run (without NGDCTL_FULL_TESTS=1) designs the plants with n <= 8 only.
     let full = crate::common::full_tests();
-    let cases: Vec<&Value> = cases
-        .iter()
-        .filter(|c| full || c["n"].as_u64().unwrap() <= 8)
-        .collect();
+    let cases: Vec<&Value> = cases.iter().filter(|c| full || c["n"].as_u64().unwrap() <= 8).collect();
     let results: Vec<_> = cases
         .par_iter()
         .map(|c| {
@@ -75,7 +72,10 @@ fn fifty_random_plants_all_end_certified() {
         .collect();
     let mut failures = Vec::new();
     let (mut default_failed, mut balanced, mut constructive) = (0, 0, 0);
-    println!("{:<24} {:>6} {:<16} {:<8} residuals, attempts", "plant", "time", "cvxpy", "rho");
+    println!(
+        "{:<24} {:>6} {:<16} {:<8} residuals, attempts",
+        "plant", "time", "cvxpy", "rho"
+    );
     for (c, (p, d, time)) in cases.iter().zip(&results) {
         let name = c["name"].as_str().unwrap();
         let d = match d {

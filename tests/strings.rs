@@ -6,7 +6,6 @@
 //!
 //! Fixed seed, like tests/properties.rs; `NGDCTL_PROPTEST_SEED=random` explores.
 
-
 use crate::common::*;
 use ngdctl::grid::{self, Spacing};
 use ngdctl::plant;

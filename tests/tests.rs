@@ -19,6 +19,7 @@ mod cli_lqr;
 mod cli_plant;
 mod cli_sweep;
 mod corpus;
+mod darex;
 mod design_oracle;
 mod exit_codes;
 mod figures;

@@ -13,6 +13,7 @@ fn lqr(p: &plant::Plant, q: f64, r: f64) -> DMatrix<f64> {
     let w = riccati::LqrWeights {
         q: DMatrix::identity(4, 4) * q,
         r: DMatrix::identity(1, 1) * r,
+        n: None,
     };
     riccati::dare(&p.a, &p.b, &w, riccati::Method::Doubling, &Default::default())
         .unwrap()

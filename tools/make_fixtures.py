@@ -6,7 +6,7 @@ Usage (from the repository root):
     pip install -r tools/requirements.txt
     python3 tools/make_fixtures.py [--outdir tests/fixtures]
 
-Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d}.json.  The output is
+Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex}.json (`--only darex` for darex.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
 the script twice with the same package versions gives byte-identical files.
 
@@ -562,12 +562,125 @@ def make_random_plants(outdir):
 
 
 # --------------------------------------------------------------------------
+def scipy_darex_cases():
+    """The real-valued cases of SciPy's own DARE test suite
+    (scipy/linalg/tests/test_solvers.py::TestSolveDiscreteAre, DAREX examples of
+    Benner, Laub & Mehrmann 1995 plus gh-2251), with the absolute tolerance
+    SciPy's test applies to each (max_tol)."""
+    from scipy.linalg.tests.test_solvers import TestSolveDiscreteAre as T
+    out = []
+    for j, (a, b, q, r, known) in enumerate(T.cases):
+        if known or not all(np.isrealobj(x) for x in (a, b, q, r)):
+            continue
+        out.append((j, np.asarray(a, float), np.asarray(b, float), np.asarray(q, float),
+                    np.asarray(r, float), float(T.max_tol[j])))
+    return out
+
+
+def riccati_map_n(A, B, Q, R, N, P):
+    G = B.T @ P @ A + N.T
+    return Q + A.T @ P @ A - G.T @ np.linalg.solve(R + B.T @ P @ B, G)
+
+
+def scipy_test_residual(A, B, Q, R, P):
+    """max |res| of the residual SciPy's test computes (absolute, entrywise)."""
+    xa, xb = P @ A, P @ B
+    res = A.T @ xa - P + Q - A.T @ xb @ np.linalg.solve(R + B.T @ xb, B.T @ xa)
+    return float(np.max(np.abs(res)))
+
+
+def newton_refined(A, B, Q, R, N, P, steps=8):
+    """P after Newton-Hewer steps in float64, each kept only if it lowers the
+    relative residual: an estimate of how far SciPy's P is from the solution."""
+    def rel(P):
+        return float(np.linalg.norm(riccati_map_n(A, B, Q, R, N, P) - P) / np.linalg.norm(P))
+    best, res = P, rel(P)
+    for _ in range(steps):
+        K = np.linalg.solve(R + B.T @ best @ B, B.T @ best @ A + N.T)
+        Acl = A - B @ K
+        Pn = sym(sla.solve_discrete_lyapunov(Acl.T, Q - N @ K - K.T @ N.T + K.T @ R @ K))
+        rn = rel(Pn)
+        if not rn < res:
+            break
+        best, res = Pn, rn
+    return best, res
+
+
+def darex_case(name, A, B, Q, R, N=None, tol=None, source=""):
+    n, m = B.shape
+    Nz = np.zeros((n, m)) if N is None else N
+    P = sym(sla.solve_discrete_are(A, B, Q, R, s=None if N is None else N))
+    G = B.T @ P @ A + Nz.T
+    K = -np.linalg.solve(R + B.T @ P @ B, G)
+    rel_res = float(np.linalg.norm(riccati_map_n(A, B, Q, R, Nz, P) - P) / np.linalg.norm(P))
+    P_ref, res_ref = newton_refined(A, B, Q, R, Nz, P)
+    c = {
+        "name": name,
+        "source": source,
+        "A": mat(A), "B": mat(B), "Q": mat(Q), "R": mat(R),
+        "P_scipy": mat(P),
+        "K": mat(K),
+        "closed_loop_eigenvalues": eig_json(np.linalg.eigvals(A + B @ K)),
+        "residual_scipy": rel_res,
+        "p_rel_change_under_newton": rel_diff(P_ref, P),
+        "residual_after_newton": res_ref,
+    }
+    if N is not None:
+        c["N"] = mat(N)
+        K_py, S_py, E_py = control.dlqr(A, B, Q, R, N)
+        c["K_python"] = mat(np.asarray(K_py, float))
+        c["P_python_control"] = mat(np.asarray(S_py, float))
+    if tol is not None:
+        c["abs_residual_scipy"] = scipy_test_residual(A, B, Q, R, P)
+        c["scipy_test_tolerance"] = tol
+    return c
+
+
+def random_joint_psd(rng, n, m, rank):
+    """[[Q, N], [N^T, R]] = C^T C with C rank x (n+m)."""
+    C = rng.standard_normal((rank, n + m))
+    J = C.T @ C
+    return sym(J[:n, :n]), J[:n, n:], sym(J[n:, n:])
+
+
+def make_darex(outdir, rng):
+    cases = []
+    for j, a, b, q, r, tol in scipy_darex_cases():
+        cases.append(darex_case(f"scipy_case_{j}", a, b, q, r, tol=tol,
+                                source=f"scipy TestSolveDiscreteAre.cases[{j}]"))
+    # The issue-15 example: Q does not see the unstable mode 1.5.
+    cases.append(darex_case("unobserved_unstable_mode", np.diag([1.5, 0.5]), np.array([[1.0], [1.0]]),
+                            np.diag([0.0, 1.0]), np.eye(1), source="issue 15"))
+    # python-control dlqr(A, B, Q, R, N) with N != 0.
+    n = QUBE_A.shape[0]
+    Nq = np.array([[0.01], [0.0], [0.02], [0.0]])
+    cases.append(darex_case("qube_cross", QUBE_A, QUBE_B, np.eye(n), np.eye(1), N=Nq,
+                            source="python-control dlqr with N"))
+    for i, (nn, mm, rank) in enumerate([(3, 1, 4), (4, 2, 6), (6, 2, 5), (5, 3, 8)]):
+        A = rng.standard_normal((nn, nn)) * 1.2 / np.sqrt(nn)
+        B = rng.standard_normal((nn, mm))
+        Q, N, R = random_joint_psd(rng, nn, mm, rank)
+        R = R + 1e-2 * np.eye(mm)  # python-control's dlqr needs R > 0
+        cases.append(darex_case(f"random_cross_{i}_n{nn}_m{mm}", A, B, Q, R, N=N,
+                                source="python-control dlqr with N"))
+    gen = generator_info(
+        "DARE references: every real case of SciPy's TestSolveDiscreteAre (DAREX, Benner, Laub & "
+        "Mehrmann 1995) with SciPy's test tolerance; python-control dlqr(A, B, Q, R, N) cases. "
+        "P_scipy = scipy.linalg.solve_discrete_are(A, B, Q, R, s=N); K = -(R + B^T P B)^-1 (B^T P A + N^T) "
+        "(ngdctl sign, u = K x); K_python = control.dlqr gain (u = -K x). abs_residual_scipy = max |res| of "
+        "the residual SciPy's test computes, scipy_test_tolerance its atol; residual_scipy = relative Frobenius "
+        "residual; p_rel_change_under_newton = max|P_newton - P_scipy| / max|P_scipy| after float64 "
+        "Newton-Hewer refinement (an estimate of SciPy's own accuracy).")
+    write_json(os.path.join(outdir, "darex.json"), {"generator": gen, "cases": cases})
+    return cases
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
-    ap.add_argument("--only", choices=["random_plants"],
-                    help="write only this fixture (random_plants.json)")
+    ap.add_argument("--only", choices=["random_plants", "darex"],
+                    help="write only this fixture (random_plants.json or darex.json)")
     args = ap.parse_args()
     outdir = os.path.normpath(args.outdir)
     os.makedirs(outdir, exist_ok=True)
@@ -576,11 +689,18 @@ def main():
         for c in plants:
             print(f"  {c['name']:<22} cvxpy={c['cvxpy_status']}")
         return 0
+    if args.only == "darex":
+        for c in make_darex(outdir, np.random.default_rng(SEED + 5)):
+            print(f"  {c['name']:<34} res={c['residual_scipy']:.2e} "
+                  f"abs={c.get('abs_residual_scipy', float('nan')):.1e}/{c.get('scipy_test_tolerance', float('nan')):.1e} "
+                  f"dP_newton={c['p_rel_change_under_newton']:.1e} res_newton={c['residual_after_newton']:.1e}")
+        return 0
 
     ngd = make_ngd(outdir)
     dare = make_dare(outdir, np.random.default_rng(SEED + 2))
     dly = make_dlyap(outdir, np.random.default_rng(SEED + 3))
     c2d = make_c2d(outdir, np.random.default_rng(SEED + 4))
+    make_darex(outdir, np.random.default_rng(SEED + 5))
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))

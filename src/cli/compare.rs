@@ -49,7 +49,8 @@ pub struct CompareArgs {
     /// paper's Q=0.001I,R=100, Q=I,R=1 and Q=5000I,R=0.001].
     #[arg(long = "lqr", value_name = "SPEC", allow_negative_numbers = true)]
     pub lqr: Vec<String>,
-    /// Weights of the quadratic-cost metric Σ xᵀQx + uᵀRu, same syntax as --lqr.
+    /// Weights of the quadratic-cost metric Σ xᵀQx + 2xᵀNu + uᵀRu, same syntax as --lqr
+    /// (including full matrices, @FILE and a plant file's NAME).
     #[arg(long, value_name = "SPEC", default_value = DEFAULT_COST)]
     pub cost: String,
     #[command(flatten)]
@@ -93,7 +94,7 @@ impl Entry {
     fn k(&self) -> &DMatrix<f64> {
         match &self.controller {
             Controller::Ngd(d) => &d.k,
-            Controller::Lqr(c) => &c.solution.k,
+            Controller::Lqr(c) => &c.design.solution.k,
         }
     }
     fn kind(&self) -> &'static str {
@@ -155,7 +156,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
     }
     let plant = args.common.load_plant()?;
-    let cost = cost_spec.to_weights(plant.n(), plant.m()).map_err(cost_error)?;
+    let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
     let noise = args.noise.then_some(NoiseOptions {
         seed: args.seed,
         runs: args.runs,
@@ -290,7 +291,11 @@ fn entry(
 ) -> Result<Entry> {
     let (k, closed_loop, sigma_inf) = match &controller {
         Controller::Ngd(d) => (&d.k, &d.closed_loop, &d.stationary_covariance),
-        Controller::Lqr(c) => (&c.solution.k, &c.closed_loop, &c.stationary_covariance),
+        Controller::Lqr(c) => (
+            &c.design.solution.k,
+            &c.design.closed_loop,
+            &c.design.stationary_covariance,
+        ),
     };
     let trajectory = outputs::trajectory(plant, k, steps);
     let metrics = metrics::evaluate(closed_loop, &trajectory, cost, sigma_inf)?;
@@ -412,7 +417,7 @@ fn summary_json(
                 }
                 Controller::Lqr(c) => {
                     v["lqr_weights"] = json!(c.spec.to_string());
-                    v["dare"] = json!(c.solution.stats());
+                    v["dare"] = json!(c.design.solution.stats());
                 }
             }
             if let Some(n) = &e.noise {
@@ -443,7 +448,7 @@ fn summary_json(
         "sign_convention": "u = K x (MATLAB's and python-control's dlqr use u = -K x)",
         "plant": outputs::plant_json(plant),
         "trajectory": {"steps": args.common.steps, "sample_time": plant.sample_time, "x0": plant.x0.as_slice()},
-        "cost": {"spec": cost_spec.to_string(), "Q": json::matrix(&cost.q), "R": json::matrix(&cost.r)},
+        "cost": lqr::weights_json(cost_spec, cost),
         "settling_fraction": metrics::SETTLING_FRACTION,
         "noise": noise,
         "controllers": controllers,

@@ -1,17 +1,15 @@
-//! `ngdctl lqr`: discrete LQR gains from the DARE (structured doubling or the plain
-//! iteration, polished by Newton–Kleinman–Hewer), one folder per `--lqr` spec, written in
-//! the same files and formats as `design`.
+//! `ngdctl lqr`: discrete LQR gains from the DARE ([`riccati::dlqr`]), one folder per
+//! `--lqr` spec, written in the same files and formats as `design`, plus q.csv (and the full
+//! Q, R, N in summary.json) when the weights are more than s·I and diagonal matrices.
 
 use super::outputs::{self, ControllerResult};
 use super::Common;
 use crate::error::{Error, Result};
 use crate::export;
-use crate::linalg;
 use crate::plant::Plant;
-use crate::riccati::{self, DareOptions, DareSolution, LqrWeights, Method};
+use crate::riccati::{self, DareOptions, LqrDesign, Method};
 use crate::weights::{self, WeightSpec};
 use clap::{Args, ValueEnum};
-use nalgebra::{Complex, DMatrix};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -20,7 +18,9 @@ pub struct LqrArgs {
     #[command(flatten)]
     pub common: Common,
     /// LQR weights, one controller per value: Q=I,R=1 · Q=0.001I,R=100 · Q=5000*I ·
-    /// Q=diag(1,1,10,10),R=0.1 · R=diag(…) for several inputs. A missing Q or R is I.
+    /// Q=diag(1,1,10,10),R=0.1 · Q=[[9,6],[6,4]],R=0,N=[[0.1],[0]] · Q=@q.csv,R=@r.toml ·
+    /// NAME (the plant file's [lqr.NAME] table). A missing Q or R is I, a missing N zero;
+    /// cost Σ xᵀQx + 2xᵀNu + uᵀRu with [[Q, N], [Nᵀ, R]] ⪰ 0 (R may be singular).
     #[arg(long = "lqr", value_name = "SPEC", required = true, allow_negative_numbers = true)]
     pub lqr: Vec<String>,
     #[command(flatten)]
@@ -30,8 +30,11 @@ pub struct LqrArgs {
 /// `--riccati`, shared by `lqr` and `compare`.
 #[derive(Debug, Args)]
 pub struct RiccatiArg {
-    /// DARE solver: structured doubling (quadratic convergence) or the plain fixed-point
-    /// iteration (linear); both end with Newton–Kleinman–Hewer polishing.
+    /// DARE method: structured doubling (quadratic convergence) or the plain fixed-point
+    /// iteration (linear), both polished by Newton–Kleinman–Hewer; where they cannot give
+    /// the stabilizing solution (R singular, Q blind to an unstable mode) the robust path
+    /// runs and summary.json says so. `newton` runs the robust path directly: Newton–Hewer
+    /// from the stabilizing gain of a regularized problem.
     #[arg(long = "riccati", value_enum, default_value_t = RiccatiChoice::Doubling)]
     pub method: RiccatiChoice,
 }
@@ -41,6 +44,7 @@ pub struct RiccatiArg {
 pub enum RiccatiChoice {
     Doubling,
     Plain,
+    Newton,
 }
 
 impl RiccatiArg {
@@ -48,21 +52,15 @@ impl RiccatiArg {
         match self.method {
             RiccatiChoice::Doubling => Method::Doubling,
             RiccatiChoice::Plain => Method::Plain,
+            RiccatiChoice::Newton => Method::Newton,
         }
     }
 }
 
-/// One solved LQR controller.
+/// One solved LQR controller: the spec and the library's design.
 pub struct LqrController {
     pub spec: WeightSpec,
-    pub weights: LqrWeights,
-    pub solution: DareSolution,
-    /// A + BK.
-    pub closed_loop: DMatrix<f64>,
-    /// Eigenvalues of A + BK, by descending modulus.
-    pub eigenvalues: Vec<Complex<f64>>,
-    /// Σ∞ = (A+BK) Σ∞ (A+BK)ᵀ + W.
-    pub stationary_covariance: DMatrix<f64>,
+    pub design: LqrDesign,
 }
 
 /// Parses every `--lqr` value; two specs with the same label (the same weights) are an error.
@@ -91,55 +89,63 @@ pub fn default_dir(plant: &Plant, spec: &WeightSpec) -> PathBuf {
     PathBuf::from("out").join(&plant.name).join(folder_name(spec))
 }
 
-/// Builds the weights for the plant's dimensions (a size mismatch is a usage error), solves
-/// the DARE and the closed-loop stationary covariance.
+/// Resolves the spec for the plant (a weight problem is a usage error) and designs the
+/// controller ([`riccati::dlqr`]); solver errors name the spec.
 pub fn solve(plant: &Plant, spec: &WeightSpec, method: Method) -> Result<LqrController> {
-    let weights = spec.to_weights(plant.n(), plant.m())?;
-    let solution =
-        riccati::dare(&plant.a, &plant.b, &weights, method, &DareOptions::default()).map_err(|e| match e {
-            Error::Usage(m) => Error::Usage(format!("--lqr \"{spec}\": {m}")),
-            Error::Numerical(m) => Error::Numerical(format!("--lqr \"{spec}\": {m}")),
-            e => e,
-        })?;
-    let closed_loop = &plant.a + &plant.b * &solution.k;
-    let eigenvalues = linalg::eigenvalues(&closed_loop)?;
-    let stationary_covariance = linalg::dlyap(&closed_loop, &plant.w)?;
+    let weights = spec.resolve(plant)?;
+    let design = riccati::dlqr(plant, &weights, method, &DareOptions::default()).map_err(|e| match e {
+        Error::Usage(m) => Error::Usage(format!("--lqr \"{spec}\": {m}")),
+        Error::Numerical(m) => Error::Numerical(format!("--lqr \"{spec}\": {m}")),
+        Error::Infeasible(m) => Error::Infeasible(format!("--lqr \"{spec}\": {m}")),
+        e => e,
+    })?;
     Ok(LqrController {
         spec: spec.clone(),
-        weights,
-        solution,
-        closed_loop,
-        eigenvalues,
-        stationary_covariance,
+        design,
+    })
+}
+
+/// The `weights` block of summary.json: the spec, its label and origin, and the full Q, R,
+/// N (N null when zero).
+pub fn weights_json(spec: &WeightSpec, w: &riccati::LqrWeights) -> Value {
+    json!({
+        "spec": spec.to_string(),
+        "label": spec.label,
+        "origin": spec.origin(),
+        "Q": export::json::matrix(&w.q),
+        "R": export::json::matrix(&w.r),
+        "N": w.n.as_ref().map(export::json::matrix),
     })
 }
 
 /// Files and summary fields of an LQR controller (`command` is "lqr"; compare overrides it).
 pub fn controller_result<'a>(plant: &'a Plant, c: &'a LqrController) -> ControllerResult<'a> {
-    let s = &c.solution;
+    let d = &c.design;
+    let s = &d.solution;
+    // q.csv has the states as its columns, like p.csv. (R and N are in summary.json; r.csv
+    // and n.csv need a per-file header in outputs::ControllerResult, see docs/lqr.md.)
+    let extra_matrices = match c.spec.is_full() {
+        true => vec![("q.csv", &d.weights.q)],
+        false => Vec::new(),
+    };
     ControllerResult {
         plant,
         label: folder_name(&c.spec),
         contraction_radius: None,
         k: &s.k,
-        eigenvalues: &c.eigenvalues,
+        eigenvalues: &s.eigenvalues,
         p: &s.p,
-        stationary_covariance: &c.stationary_covariance,
-        extra_matrices: Vec::new(),
+        stationary_covariance: &d.stationary_covariance,
+        extra_matrices,
         summary: json!({
             "command": "lqr",
             "controller": "lqr",
             "status": "converged",
-            "weights": {
-                "spec": c.spec.to_string(),
-                "label": c.spec.label,
-                "Q": crate::export::json::matrix(&c.weights.q),
-                "R": crate::export::json::matrix(&c.weights.r),
-            },
+            "weights": weights_json(&c.spec, &d.weights),
             "dare": s.stats(),
             "spectral_radius": s.closed_loop_radius,
-            "trace_stationary_covariance": c.stationary_covariance.trace(),
-            "note": "K = -(R + B^T P B)^-1 B^T P A for u = K x; MATLAB's and python-control's dlqr return -K. p.csv is the stabilizing DARE solution P; stationary_covariance.csv is Sigma_inf = (A+BK) Sigma_inf (A+BK)^T + W",
+            "trace_stationary_covariance": d.stationary_covariance.trace(),
+            "note": "K = -(R + B^T P B)^-1 (B^T P A + N^T) for u = K x (cost sum x'Qx + 2x'Nu + u'Ru); MATLAB's and python-control's dlqr return -K. p.csv is the stabilizing DARE solution P; stationary_covariance.csv is Sigma_inf = (A+BK) Sigma_inf (A+BK)^T + W",
         }),
     }
 }
@@ -162,7 +168,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
             (None, _) => default_dir(&plant, &c.spec),
         };
         let result = controller_result(&plant, c);
-        let tr = outputs::trajectory(&plant, &c.solution.k, args.common.steps);
+        let tr = outputs::trajectory(&plant, &c.design.solution.k, args.common.steps);
         let (fs, summary) = outputs::files(&result, &tr, &args.common);
         staged.push((dir, fs, summary));
     }
@@ -186,16 +192,19 @@ pub fn run(args: LqrArgs) -> Result<()> {
 
 /// The human-readable report of one LQR controller.
 pub fn text(plant: &Plant, c: &LqrController, dir: &Path) -> String {
-    let s = &c.solution;
+    let s = &c.design.solution;
     let mut t = format!("LQR: {} ({}), {}\n", plant.name, plant.origin, c.spec);
     t += "gain K (u = K x; MATLAB/python-control dlqr use u = -K x):\n";
     t += &outputs::matrix_table(&plant.inputs, &plant.states, &s.k);
-    t += &format!("closed-loop eigenvalues: {}\n", outputs::eigen_list(&c.eigenvalues));
+    t += &format!("closed-loop eigenvalues: {}\n", outputs::eigen_list(&s.eigenvalues));
     t += &format!("spectral radius rho(A+BK) = {:.9}\n", s.closed_loop_radius);
-    let unit = match s.method {
-        Method::Doubling => "passes",
-        Method::Plain => "steps",
-    };
+    let unit = s.method.pass_unit();
+    if let Some(why) = &s.fallback {
+        t += &format!(
+            "DARE: {} did not give the stabilizing solution ({why}); solved by newton\n",
+            s.requested
+        );
+    }
     t += &format!(
         "DARE ({}): {} {unit}, {} Newton step{}, relative residual {:.3e} (before Newton {:.3e})\n",
         s.method,
@@ -207,7 +216,7 @@ pub fn text(plant: &Plant, c: &LqrController, dir: &Path) -> String {
     );
     t += &format!(
         "trace Sigma_inf (stationary covariance) = {}\n",
-        sig(c.stationary_covariance.trace())
+        sig(c.design.stationary_covariance.trace())
     );
     t += &format!("wrote {}\n", dir.display());
     t
