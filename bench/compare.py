@@ -311,6 +311,17 @@ def control_lqr(A, B, Q, R):
     return np.asarray(S), -np.asarray(K)
 
 
+DAREX_JSON = os.path.join(ROOT, "tests", "fixtures", "darex.json")
+
+
+def load_darex_cases():
+    """The real DAREX cases of SciPy's own test suite (tests/fixtures/darex.json)."""
+    with open(DAREX_JSON) as fh:
+        doc = json.load(fh)
+    return [(c["name"], np.array(c["A"]), np.array(c["B"]), np.array(c["Q"]), np.array(c["R"]))
+            for c in doc["cases"] if "scipy_test_tolerance" in c]
+
+
 def run_lqr_peers(cases, reps):
     """Each peer timed with OpenBLAS at its default thread count and limited to one thread
     (threadpoolctl), interleaved; the faster median is the one reported (on a loaded 2-core
@@ -323,6 +334,11 @@ def run_lqr_peers(cases, reps):
     for name, A, B, Q, R in cases:
         row = {"n": A.shape[0]}
         for label, fn in (("scipy", scipy_lqr), ("control", control_lqr)):
+            try:
+                fn(A, B, Q, R)
+            except Exception as e:  # python-control refuses some DAREX cases (e.g. singular R)
+                row[label] = {"median": None, "blas_threads": "-", "residual": float("nan"), "error": str(e)[:60]}
+                continue
             best = None
             for threads in ((None, 1) if threadpool_limits else (None,)):
                 if threads is None:
@@ -335,8 +351,9 @@ def run_lqr_peers(cases, reps):
             P, _ = fn(A, B, Q, R)
             row[label] = {"median": best[0], "blas_threads": best[1], "residual": dare_residual(A, B, Q, R, P)}
         rows[name] = row
-        print(f"  lqr {name:<12} n={row['n']:<4} scipy {row['scipy']['median']*1e3:9.3f} ms (BLAS threads {row['scipy']['blas_threads']}, res {row['scipy']['residual']:.1e}), "
-              f"control.dlqr {row['control']['median']*1e3:9.3f} ms (BLAS threads {row['control']['blas_threads']}, res {row['control']['residual']:.1e})", flush=True)
+        ms = lambda x: f"{x*1e3:9.3f} ms" if x else "   failed"
+        print(f"  lqr {name:<12} n={row['n']:<4} scipy {ms(row['scipy']['median'])} (BLAS threads {row['scipy']['blas_threads']}, res {row['scipy']['residual']:.1e}), "
+              f"control.dlqr {ms(row['control']['median'])} (BLAS threads {row['control']['blas_threads']}, res {row['control']['residual']:.1e})", flush=True)
     return rows
 
 
@@ -428,6 +445,8 @@ def main():
     ap.add_argument("--interleave-from", type=int, default=16,
                     help="for n >= this, also time `ngdctl design` interleaved with the peer (default 16)")
     ap.add_argument("--json", help="also write the table as JSON here")
+    ap.add_argument("--lqr-only", action="store_true",
+                    help="only the LQR rows (random plants and DAREX; run `cargo bench --bench lqr` first)")
     args = ap.parse_args()
     if args.make_plants:
         make_plants()
@@ -448,10 +467,14 @@ def main():
         r = 21 if n <= 4 else 11 if n <= 8 else 5 if n <= 16 else 3
         return max(1, int(round(r * scale)))
 
+    if args.lqr_only:
+        plants, args.no_sweep, args.no_memory = [], True, True
     print("NGD through CVXPY + Clarabel (build + solve, ngdctl's retry sequence):", flush=True)
     cvx = run_ngd_peer(plants, reps_for, args.interleave_from)
     print("LQR peers:", flush=True)
     lqr = run_lqr_peers(load_lqr_cases(), 7 if args.quick else 15)
+    print("LQR peers on DAREX (SciPy's test suite):", flush=True)
+    darex = run_lqr_peers(load_darex_cases(), 7 if args.quick else 15)
     sweep = None if args.no_sweep else run_sweep_peer(1)
 
     table, stamps = [], []
@@ -501,6 +524,17 @@ def main():
             label = "python-control dlqr" if peer == "control" else "scipy solve_discrete_are + K"
             add(f"LQR {name} (n={row['n']}) vs {peer} (BLAS threads {row[peer]['blas_threads']})", ours, "riccati::dare", row[peer]["median"], label,
                 our_acc, f"res {row[peer]['residual']:.1e}")
+    for name, row in darex.items():
+        ours, stamp = criterion_median(["lqr", "darex", name])
+        if stamp:
+            stamps.append(stamp)
+        a = accuracy(f"darex_{name}")
+        our_acc = f"res {a['residual']:.1e} ({a['method']})" if a else "-"
+        for peer in ("control", "scipy"):
+            label = "python-control dlqr" if peer == "control" else "scipy solve_discrete_are + K"
+            peer_acc = f"res {row[peer]['residual']:.1e}" if row[peer]["median"] else f"fails: {row[peer]['error']}"
+            add(f"DAREX {name} (n={row['n']}) vs {peer}", ours, "riccati::dare", row[peer]["median"], label,
+                our_acc, peer_acc)
 
     mem = {}
     if not args.no_memory and os.path.exists(BINARY) and args.max_n >= 32:

@@ -3,6 +3,10 @@
 //! bench/problems/lqr_random.json (n = 4, 16, 64, 128; Q = I, R = I), as bench/compare.py runs
 //! SciPy's solve_discrete_are and python-control's dlqr on them. The relative residual
 //! ‖F(P) − P‖_F/‖P‖_F ≤ 1e-12 is asserted once per problem, outside the timing loop.
+//! `lqr/doubling_tol1e-13` repeats the random plants with the default tolerance of before
+//! (1e-13, now 1e-15), for the cost of the tighter default. `lqr/darex/<case>` times the
+//! default solve of each DAREX case of tests/fixtures/darex.json (SciPy's test suite), whose
+//! residual is asserted against SciPy's tolerance in tests/darex.rs.
 //!
 //!     cargo bench --bench lqr
 
@@ -44,9 +48,55 @@ fn cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
     v
 }
 
+/// The DAREX cases of tests/fixtures/darex.json that carry SciPy's test tolerance.
+fn darex_cases() -> Vec<(String, DMatrix<f64>, DMatrix<f64>, LqrWeights)> {
+    let text = std::fs::read_to_string(root().join("tests/fixtures/darex.json")).expect("tests/fixtures/darex.json");
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    doc["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c.get("scipy_test_tolerance").is_some())
+        .map(|c| {
+            let w = LqrWeights {
+                q: mat(&c["Q"]),
+                r: mat(&c["R"]),
+                n: None,
+            };
+            (c["name"].as_str().unwrap().to_string(), mat(&c["A"]), mat(&c["B"]), w)
+        })
+        .collect()
+}
+
 fn lqr(c: &mut Criterion) {
     let opts = DareOptions::default();
     let mut group = c.benchmark_group("lqr");
+    for (name, a, b, w) in darex_cases() {
+        group.sample_size(30).measurement_time(Duration::from_secs(2));
+        let sol = riccati::dare(&a, &b, &w, Method::Doubling, &opts).unwrap();
+        write_accuracy(
+            &format!("darex_{name}"),
+            json!({"residual": sol.residual, "method": sol.method, "passes": sol.passes, "newton_steps": sol.newton_steps}),
+        );
+        group.bench_with_input(BenchmarkId::new("darex", &name), &(a, b, w), |bch, (a, b, w)| {
+            bch.iter(|| black_box(riccati::dare(black_box(a), b, w, Method::Doubling, &opts).unwrap()))
+        });
+    }
+    let old = DareOptions {
+        tol: 1e-13,
+        ..DareOptions::default()
+    };
+    for (name, a, b, w) in cases() {
+        let n = a.nrows();
+        group
+            .sample_size(if n >= 64 { 20 } else { 50 })
+            .measurement_time(Duration::from_secs(if n >= 64 { 6 } else { 3 }));
+        group.bench_with_input(
+            BenchmarkId::new("doubling_tol1e-13", &name),
+            &(a, b, w),
+            |bch, (a, b, w)| bch.iter(|| black_box(riccati::dare(black_box(a), b, w, Method::Doubling, &old).unwrap())),
+        );
+    }
     for (name, a, b, w) in cases() {
         let n = a.nrows();
         group

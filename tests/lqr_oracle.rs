@@ -73,14 +73,16 @@ fn p_and_k_match_scipy_and_python_control_for_every_case() {
     }
 }
 
+/// README: "the paper's three weight pairs reach relative residuals ≤ 1e-13".
 #[test]
-fn paper_pairs_reach_1e_12_and_the_slow_case_needs_few_passes() {
+fn paper_pairs_reach_1e_13_and_the_slow_case_needs_few_passes() {
     for c in cases().into_iter().filter(|c| c.name.starts_with("qube_")) {
         let sol = dare(&c.a, &c.b, &c.w, Method::Doubling, &DareOptions::default()).unwrap();
         // The reported residual, and the same quantity recomputed by the library function.
-        assert!(sol.residual <= 1e-12, "{}: residual {:e}", c.name, sol.residual);
+        assert!(sol.residual <= 1e-13, "{}: residual {:e}", c.name, sol.residual);
         let again = dare_residual(&c.a, &c.b, &c.w.q, &c.w.r, &sol.p).unwrap();
-        assert!(again <= 1e-12, "{}: recomputed residual {again:e}", c.name);
+        assert!(again <= 1e-13, "{}: recomputed residual {again:e}", c.name);
+        assert_eq!(sol.method, Method::Doubling);
         if c.name == "qube_q0.001_r100" {
             // Closed-loop pole 0.99984: the plain iteration needs ~45 000 steps here.
             assert!(sol.passes < 40, "{} doubling passes", sol.passes);

@@ -4,7 +4,9 @@
 //! or fails with a one-line message and exit code 6 or 7 (no certified point) or 5
 //! (infeasible), and 5 only where the theory does not say Theorem 1 is feasible
 //! (`ngd::feasibility`). Every LQR solve meets the documented residual bound, recomputed
-//! here from P, or (only where the DARE is beyond double precision) reports exit 1.
+//! here from P, or (only where the DARE is beyond double precision) reports exit 1. Every
+//! well-posed DARE with a positive semidefinite joint weight (N ≠ 0, Q blind to unstable
+//! modes, singular R) gives its stabilizing solution with every method (issue 15).
 //!
 //! Cases: see `crate::common::proptest_config` (fixed seed; 40 designs with
 //! `NGDCTL_FULL_TESTS=1`, else 10; 200 LQR solves). A failing
@@ -230,5 +232,118 @@ proptest! {
         prop_assert!(rho < 1.0, "ρ(A + BK) = {rho}");
         let asym = (&sol.p - sol.p.transpose()).norm() / sol.p.norm();
         prop_assert!(asym <= 1e-12, "P asymmetric by {asym:e}");
+    }
+}
+
+/// The DARE residual with cross term, written out here with an LU solve (independent of
+/// the library's Cholesky-first map).
+fn dare_residual_n(a: &DMatrix<f64>, b: &DMatrix<f64>, w: &LqrWeights, p: &DMatrix<f64>) -> f64 {
+    let n = w.cross();
+    let g = b.transpose() * p * a + n.transpose();
+    let x = (&w.r + b.transpose() * p * b)
+        .lu()
+        .solve(&g)
+        .expect("R + BᵀPB is invertible");
+    let f = &w.q + a.transpose() * p * a - g.transpose() * x;
+    (f - p).norm() / p.norm()
+}
+
+/// A plant A = T diag(λ) T⁻¹ with real modes |λ| ∈ [0.1, 0.9] ∪ [1.1, 1.8] (at most m
+/// unstable, one in every three modes: several unstable modes close together with fewer
+/// inputs make the DARE ill-conditioned beyond double precision — the full run found n = 7,
+/// m = 1 with three modes near −1.59, PBH margin 5.6e-4, where Newton stalls at 1e-8),
+/// T = I + 0.3 G/√n, random B; a joint weight [[Q, N], [Nᵀ, R]] = diag(T⁻ᵀ, I) CᵀC diag(T⁻¹, I)
+/// ⪰ 0 where C's columns for `blind` unstable modes are zero (Q and N do not see them) and,
+/// with `free_input`, the column of input 0 too (R singular: a free input channel).
+fn weighted_plant(
+    n: usize,
+    m: usize,
+    seed: u64,
+    blind: bool,
+    free_input: bool,
+) -> (DMatrix<f64>, DMatrix<f64>, LqrWeights, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let lambdas: Vec<f64> = (0..n)
+        .map(|i| {
+            let mag = if i % 3 == 0 && i / 3 < m {
+                rng.gen_range(1.1..1.8)
+            } else {
+                rng.gen_range(0.1..0.9)
+            };
+            if rng.gen_bool(0.5) {
+                mag
+            } else {
+                -mag
+            }
+        })
+        .collect();
+    let t = DMatrix::identity(n, n) + gaussian(&mut rng, n, n) * (0.3 / (n as f64).sqrt());
+    let t_inv = t.clone().try_inverse().expect("T invertible");
+    let a = &t * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(lambdas.clone())) * &t_inv;
+    let b = gaussian(&mut rng, n, m);
+    let rows = n + m;
+    let mut c = gaussian(&mut rng, rows, n + m);
+    let mut unobserved = 0;
+    for (i, l) in lambdas.iter().enumerate() {
+        if blind && l.abs() > 1.0 {
+            c.column_mut(i).fill(0.0);
+            unobserved += 1;
+        }
+    }
+    if free_input {
+        c.column_mut(n).fill(0.0);
+    }
+    let jz = c.transpose() * &c;
+    let mut lift = DMatrix::identity(n + m, n + m);
+    lift.view_mut((0, 0), (n, n)).copy_from(&t_inv);
+    let j = lift.transpose() * jz * &lift;
+    let j = (&j + j.transpose()) * 0.5;
+    let w = LqrWeights {
+        q: j.view((0, 0), (n, n)).into_owned(),
+        r: j.view((n, n), (m, m)).into_owned(),
+        n: Some(j.view((0, n), (n, m)).into_owned()),
+    };
+    (a, b, w, unobserved)
+}
+
+proptest! {
+    #![proptest_config(crate::common::proptest_config(64, 256, 20261216))]
+
+    /// Issue 15: every well-posed DARE gives its stabilizing solution, for positive
+    /// semidefinite joint weights with N ≠ 0, Q blind to unstable modes, and singular R,
+    /// with every method asked for.
+    #[test]
+    fn every_well_posed_dare_gives_the_stabilizing_solution(
+        n in 1usize..=8,
+        m in 1usize..=3,
+        seed in any::<u64>(),
+        blind in any::<bool>(),
+        free_input in any::<bool>(),
+        method in prop_oneof![Just(Method::Doubling), Just(Method::Plain), Just(Method::Newton)],
+    ) {
+        // A free input together with blind unstable modes can make the cost of every
+        // stabilizing policy zero in some direction (R + BᵀPB singular: no solution), so the
+        // two are drawn separately.
+        let free_input = free_input && !blind;
+        let (a, b, w, unobserved) = weighted_plant(n, m, seed, blind, free_input);
+        riccati::check_joint_psd("w", &w).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let sol = riccati::dare(&a, &b, &w, method, &DareOptions::default());
+        let sol = sol.map_err(|e| TestCaseError::fail(format!(
+            "n = {n}, m = {m}, blind {blind} ({unobserved} unobserved), free input {free_input}, {method}: {e}"
+        )))?;
+        let res = dare_residual_n(&a, &b, &w, &sol.p);
+        prop_assert!(res <= riccati::ACCEPT_RESIDUAL, "recomputed residual {res:e}");
+        prop_assert!(sol.residual <= riccati::ACCEPT_RESIDUAL);
+        let rho = (&a + &b * &sol.k).complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        prop_assert!(rho < 1.0, "ρ(A + BK) = {rho}");
+        let s = &w.r + b.transpose() * &sol.p * &b;
+        prop_assert!(s.clone().cholesky().is_some(), "R + BᵀPB not positive definite");
+        // K = −(R + BᵀPB)⁻¹(BᵀPA + Nᵀ), recomputed.
+        let k = -s.lu().solve(&(b.transpose() * &sol.p * &a + w.cross().transpose())).unwrap();
+        prop_assert!((&k - &sol.k).norm() <= 1e-8 * k.norm().max(1.0));
+        if free_input {
+            prop_assert_eq!(sol.method, Method::Newton, "R is singular: only the robust path can run");
+        }
+        prop_assert_eq!(sol.fallback.is_some(), sol.method != method);
     }
 }

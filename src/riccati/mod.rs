@@ -374,7 +374,12 @@ fn iterated(pr: &Problem, hat: &Problem, t: &[f64], method: Method, opts: &DareO
         true => pr.residual(&p)?,
         false => res_h,
     };
-    let (p, steps, residual) = newton::polish(pr, p, res, opts)?;
+    // Without balancing or N the problem is the same one: a second polish would repeat the
+    // last (failed) step.
+    let (p, steps, residual) = match balanced {
+        true => newton::polish(pr, p, res, opts)?,
+        false => (p, 0, res),
+    };
     let newton_steps = steps_h + steps;
     // Both residuals in the original units: without a Newton step they are the same.
     let before = match (&pre_newton, newton_steps) {
