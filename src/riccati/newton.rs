@@ -38,8 +38,8 @@ fn stein_transposed(a: &DMatrix<f64>, w: &DMatrix<f64>) -> Result<DMatrix<f64>> 
     })
 }
 
-/// The polish after an iteration: Newton steps from P while the residual exceeds `tol`,
-/// each kept only if it lowers the residual (at most `max_newton`). Returns P, the steps
+/// The polish after an iteration: Newton steps from P while the residual exceeds `tol` and
+/// twice [`rounding_floor`], each kept only if it lowers the residual (at most `max_newton`). Returns P, the steps
 /// kept and the residual.
 pub(super) fn polish(
     pr: &Problem,
@@ -48,7 +48,8 @@ pub(super) fn polish(
     opts: &DareOptions,
 ) -> Result<(DMatrix<f64>, usize, f64)> {
     let mut steps = 0;
-    while res > opts.tol && steps < opts.max_newton {
+    let target = opts.tol.max(2.0 * rounding_floor(pr, &p));
+    while res > target && steps < opts.max_newton {
         // A non-stabilizing K (possible from a poor start) ends the polish.
         let Ok(p_new) = policy_cost(pr, &pr.gain(&p)?) else {
             break;
@@ -63,6 +64,15 @@ pub(super) fn polish(
         }
     }
     Ok((p, steps, res))
+}
+
+/// ε·(‖Q‖_F/‖P‖_F + 2‖A‖_F² + 1): about the relative residual that rounding leaves on the
+/// exact solution (the terms of F(P) are of size ‖Q‖, ‖AᵀPA‖ ≤ ‖A‖²‖P‖ and ‖P‖). A Newton
+/// step cannot go much below it, so the polish does not try (each try costs a Stein
+/// solve, several times a doubling pass).
+fn rounding_floor(pr: &Problem, p: &DMatrix<f64>) -> f64 {
+    let pn = p.norm().max(f64::MIN_POSITIVE);
+    linalg::EPS * (pr.q.norm() / pn + 2.0 * pr.a.norm_squared() + 1.0)
 }
 
 /// What the robust path did.
@@ -136,7 +146,7 @@ pub(super) fn robust(pr: &Problem, opts: &DareOptions, accept: f64) -> Result<Ro
             first_residual = res;
         }
         k = pr.gain(&p)?;
-        if best.as_ref().is_none_or(|b| res < b.1) {
+        if best.as_ref().map_or(true, |b| res < b.1) {
             best = Some((p, res));
             stall = 0;
         } else {
