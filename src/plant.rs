@@ -174,7 +174,8 @@ fn read_limited(p: &Path) -> std::result::Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
-fn io_problem(e: &std::io::Error) -> String {
+/// The reason a file cannot be read, as a short phrase ("cannot read: no such file").
+pub(crate) fn io_problem(e: &std::io::Error) -> String {
     match e.kind() {
         std::io::ErrorKind::NotFound => "cannot read: no such file".into(),
         std::io::ErrorKind::PermissionDenied => "cannot read: permission denied".into(),

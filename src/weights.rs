@@ -256,11 +256,12 @@ pub const MAX_WEIGHT_FILE_BYTES: u64 = 16 * 1024 * 1024;
 /// only (the caller names the key and the path).
 pub fn read_matrix_file(path: &str) -> std::result::Result<Vec<Vec<f64>>, String> {
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {path}: {}", io_reason(&e)))?;
+    let why = |e: std::io::Error| format!("{path}: {}", crate::plant::io_problem(&e));
+    let file = std::fs::File::open(path).map_err(why)?;
     let mut bytes = Vec::new();
     file.take(MAX_WEIGHT_FILE_BYTES + 1)
         .read_to_end(&mut bytes)
-        .map_err(|e| format!("cannot read {path}: {}", io_reason(&e)))?;
+        .map_err(why)?;
     if bytes.len() as u64 > MAX_WEIGHT_FILE_BYTES {
         return Err(format!("{path}: larger than {MAX_WEIGHT_FILE_BYTES} bytes"));
     }
@@ -282,15 +283,6 @@ pub fn read_matrix_file(path: &str) -> std::result::Result<Vec<Vec<f64>>, String
         ));
     }
     Ok(rows)
-}
-
-fn io_reason(e: &std::io::Error) -> String {
-    match e.kind() {
-        std::io::ErrorKind::NotFound => "no such file".into(),
-        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
-        _ if e.raw_os_error() == Some(21) => "is a directory".into(),
-        _ => e.to_string(),
-    }
 }
 
 fn csv_matrix(text: &str) -> std::result::Result<Vec<Vec<f64>>, String> {

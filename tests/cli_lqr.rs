@@ -539,7 +539,7 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
         (&["lqr", "--lqr", "N=[[1,0,0,0]]"], 2, "N is 1x4, expected 4x1"),
         (&["lqr", "--lqr", "Q=[[1,nan]]"], 2, "Q: expected a number in a matrix row"),
         (&["lqr", "--lqr", "Q=@nan.csv"], 2, "Q: nan.csv: line 1, column 2: NaN is not finite"),
-        (&["lqr", "--lqr", "Q=@missing.csv"], 2, "Q: cannot read missing.csv: no such file"),
+        (&["lqr", "--lqr", "Q=@missing.csv"], 2, "Q: missing.csv: cannot read: no such file"),
         (&["lqr", "--lqr", "fast"], 2, "<bundled qube_servo2> has no [lqr.fast] table (it has none)"),
         (
             &["lqr", "--lqr", "Q=diag(1,2"],
