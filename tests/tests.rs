@@ -20,6 +20,7 @@ mod cli_plant;
 mod cli_sweep;
 mod concurrency;
 mod corpus;
+mod darex;
 mod design_oracle;
 mod exit_codes;
 mod figures;
