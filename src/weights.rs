@@ -20,6 +20,7 @@
 //! 1e-9 relative and [[Q, N], [Nᵀ, R]] ⪰ 0 ([`riccati::check_joint_psd`]).
 
 use crate::error::{Error, Result};
+use crate::format;
 use crate::plant::{MatrixOrScalar, NamedWeights, Plant};
 use crate::riccati::{self, LqrWeights};
 use nalgebra::{DMatrix, DVector};
@@ -192,7 +193,7 @@ impl std::fmt::Display for WeightSpec {
         // s·I is `sI` for Q and the bare `s` for R (as in the label).
         let show = |m: &MatSpec, id: &str| match m {
             MatSpec::ScaledIdentity(s) if *s == 1.0 => "I".to_string(),
-            MatSpec::ScaledIdentity(s) => format!("{}{id}", num(*s)),
+            MatSpec::ScaledIdentity(s) => format!("{}{id}", format::spec(*s)),
             MatSpec::Diag(d) => format!("diag({})", join(d, ",")),
             MatSpec::Full { file: Some(p), .. } => format!("@{p}"),
             MatSpec::Full { rows, .. } => matrix_text(rows),
@@ -206,23 +207,13 @@ impl std::fmt::Display for WeightSpec {
 }
 
 fn join(d: &[f64], sep: &str) -> String {
-    d.iter().map(|&x| num(x)).collect::<Vec<_>>().join(sep)
+    d.iter().map(|&x| format::spec(x)).collect::<Vec<_>>().join(sep)
 }
 
 /// `[[a,b],[c,d]]` in shortest round-trip numbers.
 fn matrix_text(rows: &[Vec<f64>]) -> String {
     let rows: Vec<String> = rows.iter().map(|r| format!("[{}]", join(r, ","))).collect();
     format!("[{}]", rows.join(","))
-}
-
-/// Shortest round-trip decimal; exponent form outside [1e-4, 1e6). Never contains `r`.
-fn num(x: f64) -> String {
-    let x = x + 0.0; // −0 → +0
-    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
 }
 
 /// FNV-1a, 64 bit.
@@ -234,7 +225,7 @@ fn fnv1a(s: &str) -> u64 {
 
 fn label(q: &MatSpec, r: &MatSpec, n: Option<&MatSpec>) -> String {
     let part = |m: &MatSpec, id_suffix: &str| match m {
-        MatSpec::ScaledIdentity(s) => format!("{}{id_suffix}", num(*s)),
+        MatSpec::ScaledIdentity(s) => format!("{}{id_suffix}", format::spec(*s)),
         MatSpec::Diag(d) => format!("diag{}", join(d, "_")),
         MatSpec::Full { rows, .. } => format!("m{:08x}", fnv1a(&matrix_text(rows)) >> 32),
     };

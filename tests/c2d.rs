@@ -157,7 +157,8 @@ fn stiff_non_normal_plant_matches_the_closed_form() {
     let one_step = c2d::van_loan(&ac, &wc, t);
     assert!(
         // A NaN error counts as a failure too.
-        one_step.map_or(true, |w| rel(&w, &want).partial_cmp(&1e-3) != Some(std::cmp::Ordering::Less)),
+        one_step.map_or(true, |w| rel(&w, &want).partial_cmp(&1e-3)
+            != Some(std::cmp::Ordering::Less)),
         "one-step Van Loan was expected to fail here"
     );
     // Ad against the eigen-decomposition.

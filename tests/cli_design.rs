@@ -214,8 +214,11 @@ fn large_full_designs_suggest_the_reduced_formulation() {
     }
     let (help, _) = text(&run_in(dir.path(), &["design", "--help"]));
     assert!(
-        help.replace(['\n', ' '], "")
-            .contains(&ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE.trim_end_matches('.').replace(' ', "")),
+        help.replace(['\n', ' '], "").contains(
+            &ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE
+                .trim_end_matches('.')
+                .replace(' ', "")
+        ),
         "{help}"
     );
     for doc in ["README.md", "docs/cli.md"] {

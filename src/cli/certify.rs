@@ -110,7 +110,7 @@ pub fn run(args: CertifyArgs) -> Result<()> {
     result.summary["gain_file"] = json!(args.gain.display().to_string());
     result.summary["status"] = json!("ngd-representable");
     let mut dir = PathBuf::from("out").join(&plant.name);
-    dir.push(format!("certify-alpha-{}", outputs::num_label(params.alpha)));
+    dir.push(format!("certify-alpha-{}", crate::format::shortest(params.alpha)));
     let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
     let (dir, summary) = outputs::write(&result, &tr, &args.common, dir)?;
     outputs::print(&args.common, &summary, || {

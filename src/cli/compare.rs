@@ -3,11 +3,12 @@
 //! `metrics.csv`, `trajectories.csv` and `summary.json` in the compare folder. Everything is
 //! computed first and written only when every controller succeeded.
 
-use super::lqr::{self, sig, LqrController, RiccatiArg};
+use super::lqr::{self, LqrController, RiccatiArg};
 use super::outputs;
 use super::{design, Common};
 use crate::error::{Error, Result};
-use crate::export::{self, csv, json, svg, FileSet};
+use crate::export::{csv, json, svg, FileSet};
+use crate::format;
 use crate::metrics::{self, EmpiricalCovariance, Metrics, NoiseOptions};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
@@ -314,10 +315,6 @@ fn entry(
     })
 }
 
-fn num(x: f64) -> String {
-    export::fmt_f64(x)
-}
-
 /// metrics.csv: header and one row per controller. Settling times that did not settle within
 /// the horizon are `inf`; cells that do not apply are empty.
 fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<String>>) {
@@ -353,7 +350,11 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
         .map(|e| {
             let m = &e.metrics;
             let (alpha, lambda, spec) = match &e.controller {
-                Controller::Ngd(d) => (num(d.params.alpha), num(d.params.lambda), String::new()),
+                Controller::Ngd(d) => (
+                    format::shortest(d.params.alpha),
+                    format::shortest(d.params.lambda),
+                    String::new(),
+                ),
                 Controller::Lqr(c) => (String::new(), String::new(), c.spec.to_string()),
             };
             let mut r = vec![
@@ -362,19 +363,19 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
                 alpha,
                 lambda,
                 spec,
-                num(m.spectral_radius),
+                format::shortest(m.spectral_radius),
             ];
-            r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), num)));
-            r.extend(m.peak_abs_state.iter().map(|x| num(*x)));
-            r.extend(m.peak_abs_input.iter().map(|x| num(*x)));
-            r.push(num(m.control_energy));
-            r.push(num(m.quadratic_cost));
-            r.push(num(m.trace_stationary_covariance));
-            r.push(e.trace_sigma_design().map_or(String::new(), num));
+            r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), format::shortest)));
+            r.extend(m.peak_abs_state.iter().map(|x| format::shortest(*x)));
+            r.extend(m.peak_abs_input.iter().map(|x| format::shortest(*x)));
+            r.push(format::shortest(m.control_energy));
+            r.push(format::shortest(m.quadratic_cost));
+            r.push(format::shortest(m.trace_stationary_covariance));
+            r.push(e.trace_sigma_design().map_or(String::new(), format::shortest));
             if let Some(n) = &e.noise {
                 r.extend([
-                    num(n.trace),
-                    num(n.expected_trace),
+                    format::shortest(n.trace),
+                    format::shortest(n.expected_trace),
                     n.options.seed.to_string(),
                     n.options.runs.to_string(),
                 ]);
@@ -459,16 +460,6 @@ fn summary_json(
     })
 }
 
-/// [`sig`] without trailing zeros (4.53000 → 4.53, 5.00000 → 5).
-fn sig_trim(x: f64) -> String {
-    let s = sig(x);
-    if s.contains('.') && !s.contains('e') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
-}
-
 fn unit(u: &str) -> String {
     if u.is_empty() {
         String::new()
@@ -484,50 +475,50 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
     let col = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     rows.push((
         "spectral radius rho(A+BK)".into(),
-        col(&|e| sig(e.metrics.spectral_radius)),
+        col(&|e| format::sig(e.metrics.spectral_radius)),
     ));
     for (i, s) in plant.states.iter().enumerate() {
         rows.push((
             format!("2% settling time {s} [s]"),
-            col(&|e| e.metrics.settling_time[i].map_or(format!("> {}", sig_trim(horizon)), sig_trim)),
+            col(&|e| e.metrics.settling_time[i].map_or(format!("> {}", format::sig_trim(horizon)), format::sig_trim)),
         ));
     }
     for (i, s) in plant.states.iter().enumerate() {
         rows.push((
             format!("peak |{s}|{}", unit(&plant.state_units[i])),
-            col(&|e| sig(e.metrics.peak_abs_state[i])),
+            col(&|e| format::sig(e.metrics.peak_abs_state[i])),
         ));
     }
     for (i, s) in plant.inputs.iter().enumerate() {
         rows.push((
             format!("peak |{s}|{}", unit(&plant.input_units[i])),
-            col(&|e| sig(e.metrics.peak_abs_input[i])),
+            col(&|e| format::sig(e.metrics.peak_abs_input[i])),
         ));
     }
     rows.push((
         "control energy sum |u|^2".into(),
-        col(&|e| sig(e.metrics.control_energy)),
+        col(&|e| format::sig(e.metrics.control_energy)),
     ));
     rows.push((
         format!("cost sum x'Qx + u'Ru ({cost_spec})"),
-        col(&|e| sig(e.metrics.quadratic_cost)),
+        col(&|e| format::sig(e.metrics.quadratic_cost)),
     ));
     rows.push((
         "trace Sigma_inf".into(),
-        col(&|e| sig(e.metrics.trace_stationary_covariance)),
+        col(&|e| format::sig(e.metrics.trace_stationary_covariance)),
     ));
     rows.push((
         "trace Sigma (NGD design)".into(),
-        col(&|e| e.trace_sigma_design().map_or("-".into(), sig)),
+        col(&|e| e.trace_sigma_design().map_or("-".into(), format::sig)),
     ));
     if entries.iter().any(|e| e.noise.is_some()) {
         rows.push((
             "trace cov, empirical".into(),
-            col(&|e| e.noise.as_ref().map_or("-".into(), |n| sig(n.trace))),
+            col(&|e| e.noise.as_ref().map_or("-".into(), |n| format::sig(n.trace))),
         ));
         rows.push((
             "trace cov, expected (same window)".into(),
-            col(&|e| e.noise.as_ref().map_or("-".into(), |n| sig(n.expected_trace))),
+            col(&|e| e.noise.as_ref().map_or("-".into(), |n| format::sig(n.expected_trace))),
         ));
     }
     let lw = rows.iter().map(|(l, _)| l.chars().count()).max().unwrap_or(0);
@@ -543,7 +534,7 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
         plant.origin,
         plant.x0.as_slice(),
         args.common.steps,
-        sig_trim(horizon),
+        format::sig_trim(horizon),
         args.lambda
     );
     if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {

@@ -112,9 +112,9 @@ pub fn run(args: DesignArgs) -> Result<()> {
 
 /// out/<plant>/ngd-alpha-<α>[-lambda-<λ>]/.
 pub fn default_dir(plant: &Plant, p: NgdParams) -> PathBuf {
-    let mut name = format!("ngd-alpha-{}", outputs::num_label(p.alpha));
+    let mut name = format!("ngd-alpha-{}", crate::format::shortest(p.alpha));
     if p.lambda != ngd::DEFAULT_LAMBDA {
-        name += &format!("-lambda-{}", outputs::num_label(p.lambda));
+        name += &format!("-lambda-{}", crate::format::shortest(p.lambda));
     }
     PathBuf::from("out").join(&plant.name).join(name)
 }

@@ -6,6 +6,7 @@ use super::outputs::{self, ControllerResult};
 use super::Common;
 use crate::error::{Error, Result};
 use crate::export;
+use crate::format;
 use crate::plant::Plant;
 use crate::riccati::{self, DareOptions, LqrDesign, Method};
 use crate::weights::{self, WeightSpec};
@@ -219,21 +220,8 @@ pub fn text(plant: &Plant, c: &LqrController, dir: &Path) -> String {
     );
     t += &format!(
         "trace Sigma_inf (stationary covariance) = {}\n",
-        sig(c.design.stationary_covariance.trace())
+        format::sig(c.design.stationary_covariance.trace())
     );
     t += &format!("wrote {}\n", dir.display());
     t
-}
-
-/// Six significant digits, exponent form outside [1e-3, 1e6) (for text tables).
-pub fn sig(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 {
-        "0".into()
-    } else if (1e-3..1e6).contains(&a) {
-        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.5e}")
-    }
 }

@@ -190,8 +190,3 @@ pub fn eigen_list(eigs: &[Complex<f64>]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
-
-/// The default folder name part for a number (shortest round-trip form).
-pub fn num_label(x: f64) -> String {
-    export::fmt_f64(x)
-}

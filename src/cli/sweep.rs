@@ -4,7 +4,8 @@
 use super::outputs;
 use super::Common;
 use crate::error::{Error, Result};
-use crate::export::{csv, fmt_f64, json, FileSet};
+use crate::export::{csv, json, FileSet};
+use crate::format::{optional, shortest};
 use crate::grid::{self, Spacing};
 use crate::ngd::sweep::{run_grid, GridPoint};
 use crate::ngd::{self, NgdDesign, NgdParams};
@@ -81,10 +82,6 @@ fn finite_difference(points: &[GridPoint], j: usize, i: usize) -> Option<f64> {
     (a1 != a0).then(|| (v1 - v0) / (a1 - a0))
 }
 
-fn opt(x: Option<f64>) -> String {
-    x.map(fmt_f64).unwrap_or_default()
-}
-
 pub fn run(args: SweepArgs) -> Result<()> {
     let alphas = match (&args.alpha, &args.alpha_log) {
         (Some(s), _) => grid::parse("--alpha", s, Spacing::Linear)?,
@@ -112,17 +109,17 @@ pub fn run(args: SweepArgs) -> Result<()> {
         let message = p.outcome.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
         let k_norm = d.and_then(|d| crate::linalg::norm2(&d.k).ok());
         rows.push(vec![
-            fmt_f64(p.alpha),
+            shortest(p.alpha),
             p.status().to_string(),
-            opt(c.map(|c| c.spectral_radius)),
-            opt(c.map(|c| c.rho_sigma_p)),
-            opt(c.map(|c| c.alpha_bound)),
-            opt(c.map(|c| c.alpha_margin)),
-            opt(k_norm),
-            opt(c.map(|c| c.trace_sigma)),
-            opt(c.map(|c| c.trace_stationary)),
-            opt(d.and_then(|d| d.attempts.last()).map(|a| a.iterations as f64)),
-            fmt_f64(p.time),
+            optional(c.map(|c| c.spectral_radius)),
+            optional(c.map(|c| c.rho_sigma_p)),
+            optional(c.map(|c| c.alpha_bound)),
+            optional(c.map(|c| c.alpha_margin)),
+            optional(k_norm),
+            optional(c.map(|c| c.trace_sigma)),
+            optional(c.map(|c| c.trace_stationary)),
+            optional(d.and_then(|d| d.attempts.last()).map(|a| a.iterations as f64)),
+            shortest(p.time),
             message.clone(),
             method(p).unwrap_or_default().to_string(),
         ]);
@@ -138,14 +135,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
         if let Some(d) = d {
             for (i, (z, mu)) in eigen_pairs(d).into_iter().enumerate() {
                 eig_rows.push(vec![
-                    fmt_f64(p.alpha),
+                    shortest(p.alpha),
                     (i + 1).to_string(),
-                    fmt_f64(z.re),
-                    fmt_f64(z.im),
-                    fmt_f64(z.norm()),
-                    fmt_f64(mu),
-                    fmt_f64(-2.0 * mu),
-                    opt(finite_difference(&points, j, i)),
+                    shortest(z.re),
+                    shortest(z.im),
+                    shortest(z.norm()),
+                    shortest(mu),
+                    shortest(-2.0 * mu),
+                    optional(finite_difference(&points, j, i)),
                 ]);
             }
         }
@@ -255,7 +252,7 @@ fn text(points: &[GridPoint], rows: &[Vec<String>], dir: &std::path::Path, wall:
     for (p, r) in points.iter().zip(rows).step_by(step) {
         s += &format!(
             "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}  {}\n",
-            fmt_f64(p.alpha),
+            shortest(p.alpha),
             p.status(),
             num(&r[2]),
             num(&r[5]),

@@ -1,7 +1,7 @@
 //! CSV exporters: matrices with a header of state names, eigenvalue tables, trajectories.
-//! Numbers use the shortest round-trip form ([`super::fmt_f64`]).
+//! Numbers use the shortest round-trip form ([`crate::format::shortest`]).
 
-use super::fmt_f64;
+use crate::format::shortest;
 use crate::sim::Trajectory;
 use nalgebra::{Complex, DMatrix};
 
@@ -17,7 +17,7 @@ fn write(rows: impl IntoIterator<Item = Vec<String>>) -> String {
 /// A matrix: one header row (`header`, usually the state names), then one row per matrix row.
 pub fn matrix(header: &[String], m: &DMatrix<f64>) -> String {
     let head = std::iter::once(header.to_vec());
-    let body = m.row_iter().map(|r| r.iter().map(|x| fmt_f64(*x)).collect());
+    let body = m.row_iter().map(|r| r.iter().map(|x| shortest(*x)).collect());
     write(head.chain(body))
 }
 
@@ -26,7 +26,7 @@ pub fn eigenvalues(eigs: &[Complex<f64>]) -> String {
     let head = std::iter::once(vec!["re".into(), "im".into(), "abs".into()]);
     let body = eigs
         .iter()
-        .map(|z| vec![fmt_f64(z.re), fmt_f64(z.im), fmt_f64(z.norm())]);
+        .map(|z| vec![shortest(z.re), shortest(z.im), shortest(z.norm())]);
     write(head.chain(body))
 }
 
@@ -37,9 +37,9 @@ pub fn trajectory_rows<'a>(prefix: &[String], tr: &'a Trajectory) -> impl Iterat
     (0..tr.len()).map(move |k| {
         let mut row = prefix.clone();
         row.push(k.to_string());
-        row.push(fmt_f64(tr.time(k)));
-        row.extend(tr.states.row(k).iter().map(|x| fmt_f64(*x)));
-        row.extend(tr.inputs.row(k).iter().map(|x| fmt_f64(*x)));
+        row.push(shortest(tr.time(k)));
+        row.extend(tr.states.row(k).iter().map(|x| shortest(*x)));
+        row.extend(tr.inputs.row(k).iter().map(|x| shortest(*x)));
         row
     })
 }

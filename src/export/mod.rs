@@ -280,39 +280,9 @@ fn remove_dead_temporaries(dir: &Path, name: &str) {
     }
 }
 
-/// Shortest round-trip decimal form of x; exponent form outside [1e-4, 1e15).
-pub fn fmt_f64(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fmt_round_trips() {
-        for x in [
-            0.0,
-            1.0,
-            -0.018,
-            1e-20,
-            123456.789,
-            6.02e23,
-            f64::MIN_POSITIVE,
-            1.0 / 3.0,
-            -2.5e-7,
-        ] {
-            let s = fmt_f64(x);
-            assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
-        }
-        assert_eq!(fmt_f64(1e-20), "1e-20");
-        assert_eq!(fmt_f64(0.018), "0.018");
-    }
 
     #[test]
     fn commit_writes_all_files_and_leaves_no_temporaries() {

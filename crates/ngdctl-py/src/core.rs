@@ -183,29 +183,40 @@ pub fn sweep(plant: &Plant, alphas: &[f64], lambda: f64, form: &str) -> Result<V
         .collect())
 }
 
-/// The stabilizing DARE solution for stage cost xᵀQx + uᵀRu.
+/// The stabilizing DARE solution for stage cost xᵀQx + 2xᵀNu + uᵀRu.
 pub struct Lqr {
     /// u = K x.
     pub k: DMatrix<f64>,
+    /// The stabilizing solution P.
     pub p: DMatrix<f64>,
     /// Eigenvalues of A + BK.
     pub poles: Vec<Complex<f64>>,
 }
 
-/// `riccati::dare` with `method` "doubling" or "plain" and the default options; the
-/// closed-loop eigenvalues by `linalg::eigenvalues`.
-pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, method: &str) -> Result<Lqr> {
+/// `riccati::dare` with `method` "doubling", "plain" or "newton" and the default options,
+/// after the command line's weight checks (symmetric Q and R, [[Q, N], [Nᵀ, R]] ⪰ 0; R may
+/// be singular).
+pub fn lqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+    method: &str,
+) -> Result<Lqr> {
     let method: riccati::Method = method.parse()?;
     let weights = riccati::LqrWeights {
         q: q.clone(),
         r: r.clone(),
+        n: n.cloned(),
     };
+    riccati::check_shapes("lqr", &weights, a.nrows(), b.ncols())?;
+    riccati::check_joint_psd("lqr", &weights)?;
     let sol = riccati::dare(a, b, &weights, method, &riccati::DareOptions::default())?;
-    let poles = ngdctl::linalg::eigenvalues(&(a + b * &sol.k))?;
     Ok(Lqr {
         k: sol.k,
         p: sol.p,
-        poles,
+        poles: sol.eigenvalues,
     })
 }
 

@@ -547,12 +547,15 @@ fn weight(name: &str, obj: &Bound<'_, PyAny>, dim: usize) -> PyResult<DMatrix<f6
 /// Q : float or array_like, shape (n, n)
 ///     State weight, symmetric positive semidefinite (a scalar s means s * I).
 /// R : float or array_like, shape (m, m)
-///     Input weight, symmetric positive definite (a scalar s means s * I).
-/// N : None
-///     Cross weight: not implemented in the ngdctl library yet (NotImplementedError for a
-///     nonzero N; None or zeros are accepted).
-/// method : {"doubling", "plain"}, optional
-///     Structured doubling (default) or the plain Riccati fixed-point iteration.
+///     Input weight, symmetric positive semidefinite (a scalar s means s * I); R may be
+///     singular, since the DARE needs only R + B^T P B > 0 at the solution.
+/// N : array_like, shape (n, m), optional
+///     Cross weight of the stage cost x^T Q x + 2 x^T N u + u^T R u (python-control's and
+///     MATLAB's ``N``); the joint weight [[Q, N], [N^T, R]] must be positive semidefinite.
+/// method : {"doubling", "plain", "newton"}, optional
+///     Structured doubling (default), the plain Riccati fixed-point iteration, or
+///     Newton-Hewer from a stabilizing gain (the robust path, also the automatic fallback);
+///     docs/lqr.md.
 /// sign : {"control", "ngdctl"}, optional
 ///     ``"control"`` (default): u = -K x; ``"ngdctl"``: u = K x.
 ///
@@ -568,7 +571,8 @@ fn weight(name: &str, obj: &Bound<'_, PyAny>, dim: usize) -> PyResult<DMatrix<f6
 /// Raises
 /// ------
 /// UsageError
-///     Q, R of the wrong shape, not symmetric, Q not PSD, R not PD, an unknown method.
+///     Q, R, N of the wrong shape, Q or R not symmetric, the joint weight not PSD, an
+///     unknown method.
 /// NotStabilizableError
 ///     (A, B) is not stabilizable.
 /// NumericalError
@@ -592,17 +596,14 @@ fn lqr<'py>(
     let (n, m) = (sys.a.nrows(), sys.b.ncols());
     let q = weight("Q", required("lqr", "Q", &v[0])?, n)?;
     let r = weight("R", required("lqr", "R", &v[1])?, m)?;
-    if let Some(cross) = v[2].as_ref().filter(|x| !x.is_none()) {
-        let cross = matrix("N", cross)?;
-        if cross.iter().any(|&x| x != 0.0) {
-            return Err(PyNotImplementedError::new_err(
-                "N: a cross weight 2 x^T N u is not implemented in the ngdctl library yet (only N = None or zeros)",
-            ));
-        }
-    }
+    let cross = v[2]
+        .as_ref()
+        .filter(|x| !x.is_none())
+        .map(|x| matrix("N", x))
+        .transpose()?;
     let sign = sign_factor(sign)?;
     let method = method.to_string();
-    let sol = errors::run(py, move || core::lqr(&sys.a, &sys.b, &q, &r, &method))?;
+    let sol = errors::run(py, move || core::lqr(&sys.a, &sys.b, &q, &r, cross.as_ref(), &method))?;
     let k = match sign {
         Sign::Control => -sol.k,
         Sign::Ngdctl => sol.k,

@@ -60,9 +60,43 @@ def test_random_plant_with_two_inputs():
     assert rel(P, Sc) < 1e-9 and rel(K, Kc) < 1e-9
 
 
-def test_zero_cross_weight_is_accepted_nonzero_is_not_implemented(qube):
+def test_zero_cross_weight_equals_no_cross_weight(qube):
     K, _, _ = ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, np.zeros((4, 1)))
     K0, _, _ = ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0)
-    assert np.array_equal(K, K0)
-    with pytest.raises(NotImplementedError, match="cross weight"):
-        ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, N=np.ones((4, 1)))
+    assert rel(K, K0) < 1e-12
+
+
+def test_cross_weight_equals_dlqr_and_scipy():
+    rng = np.random.default_rng(11)
+    A = rng.standard_normal((5, 5)) / np.sqrt(5) * 1.1
+    B = rng.standard_normal((5, 2))
+    # A PSD joint weight [[Q, N], [N^T, R]] = L L^T with a nonzero N.
+    L = rng.standard_normal((7, 7))
+    J = L @ L.T
+    Q, N, R = J[:5, :5], J[:5, 5:], J[5:, 5:]
+    K, P, E = ngdctl.lqr(A, B, Q, R, N)
+    Kc, Sc, Ec = control.dlqr(A, B, Q, R, N)
+    X = sla.solve_discrete_are(A, B, Q, R, s=N)
+    assert rel(P, X) < 1e-9 and rel(P, Sc) < 1e-9
+    assert rel(K, Kc) < 1e-9
+    assert np.allclose(np.sort_complex(E), np.sort_complex(np.linalg.eigvals(A - B @ K)), atol=1e-12)
+
+
+def test_issue_example_unobserved_unstable_mode_and_singular_r():
+    # A = diag(1.5, 0.5), B = [1, 1]^T, Q = diag(0, 1): Q does not see the unstable mode,
+    # yet the stabilizing solution exists (SciPy: closed-loop eigenvalues 0.234, 0.667).
+    A, B = np.diag([1.5, 0.5]), np.array([[1.0], [1.0]])
+    for R in (1.0, 0.0):
+        K, P, E = ngdctl.lqr(A, B, np.diag([0.0, 1.0]), R)
+        X = sla.solve_discrete_are(A, B, np.diag([0.0, 1.0]), np.array([[R]]))
+        assert rel(P, X) < 1e-9
+        assert max(abs(E)) < 1
+    K, _, E = ngdctl.lqr(A, B, np.diag([0.0, 1.0]), 1.0)
+    assert np.allclose(np.sort(E.real), [0.234, 0.667], atol=5e-4)
+
+
+def test_bad_cross_weight_is_a_usage_error(qube):
+    with pytest.raises(ngdctl.UsageError, match="N"):
+        ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, N=np.ones((3, 1)))
+    with pytest.raises(ngdctl.UsageError):
+        ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, N=100 * np.ones((4, 1)))  # joint weight indefinite

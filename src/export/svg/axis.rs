@@ -143,21 +143,6 @@ pub(super) fn superscript(n: i32) -> String {
     s
 }
 
-/// A short form of a reference value for a legend (up to 4 significant digits).
-pub(super) fn fmt_short(x: f64) -> String {
-    let s = format!("{:.4}", x);
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "0" && x != 0.0 {
-        format!("{x:.3e}")
-    } else {
-        s
-    }
-}
-
 /// The data range with 5 % padding; a constant gets ±10 % of its size (±1 for zero).
 pub(super) fn pad_range(lo: f64, hi: f64) -> (f64, f64) {
     if !lo.is_finite() || !hi.is_finite() {

@@ -141,7 +141,7 @@ fn legend_entries(series: &[(&str, &[Complex<f64>])], radius: Option<f64>) -> Ve
         .collect();
     if let Some(r) = radius {
         legend.push(LegendEntry {
-            label: format!("|z| = {}", fmt_short(r)),
+            label: format!("|z| = {}", crate::format::short(r)),
             color: DASHED,
             glyph: Glyph::Line,
         });

@@ -287,7 +287,7 @@ fn round_font_sizes(s: &str) -> String {
         rest = &rest[i + KEY.len()..];
         let end = rest.find('"').unwrap_or(rest.len());
         match rest[..end].parse::<f64>() {
-            Ok(v) => out.push_str(&fmt_short((v * 100.0).round() / 100.0)),
+            Ok(v) => out.push_str(&crate::format::short((v * 100.0).round() / 100.0)),
             Err(_) => out.push_str(&rest[..end]),
         }
         rest = &rest[end..];
@@ -391,7 +391,7 @@ mod tests {
         assert!(d.len() <= 1300 && d.len() > 300, "{}", d.len());
         assert_eq!(d.first(), pts.first());
         assert_eq!(d.last(), pts.last());
-        assert_eq!(fmt_short(0.99f64.sqrt()), "0.995");
+        assert_eq!(crate::format::short(0.99f64.sqrt()), "0.995");
         assert_eq!(series_color(0, 3), "#0072B2");
         assert_eq!(series_color(9, 12).len(), 7);
     }

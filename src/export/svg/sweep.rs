@@ -85,7 +85,7 @@ pub fn sweep_figure(
     if let Some(s) = sqrt_lambda.filter(|s| s.is_finite()) {
         rho_panel.hlines.push((s, DASHED));
         legend.push(LegendEntry {
-            label: format!("√λ = {}", fmt_short(s)),
+            label: format!("√λ = {}", crate::format::short(s)),
             color: DASHED,
             glyph: Glyph::Line,
         });

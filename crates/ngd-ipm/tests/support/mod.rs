@@ -110,13 +110,7 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
     ];
     let acl = a + b * &k;
     let rho = acl.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max);
-    let problem = ngd::certificate::Problem {
-        a,
-        b,
-        w,
-        alpha,
-        lambda,
-    };
+    let problem = ngd::certificate::Problem { a, b, w, alpha, lambda };
     let (ngdctl_passed, ngdctl_failures) = match ngd::certificate::evaluate(&problem, &v, &k, &Default::default()) {
         Ok(c) => (c.certificate.passed, c.certificate.failures()),
         Err(e) => (false, e.to_string()),
