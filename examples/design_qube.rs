@@ -31,10 +31,7 @@ fn main() -> ngdctl::Result<()> {
     );
 
     // The LQR baseline by structured doubling and Newton polish.
-    let weights = LqrWeights {
-        q: DMatrix::identity(n, n),
-        r: DMatrix::identity(m, m),
-    };
+    let weights = LqrWeights::new(DMatrix::identity(n, n), DMatrix::identity(m, m));
     let lqr = riccati::dare(&plant.a, &plant.b, &weights, Method::Doubling, &DareOptions::default())?;
     println!("LQR (Q = I, R = 1), u = K x");
     println!("  K = {}", row(&lqr.k));

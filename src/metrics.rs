@@ -156,6 +156,7 @@ pub struct NoiseOptions {
 /// The empirical covariance of the noise-driven closed loop, see [`empirical_covariance`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmpiricalCovariance {
+    /// Seed, runs and horizon of the simulation.
     pub options: NoiseOptions,
     /// First sample of the averaging window, k₀ = ⌈N/2⌉ (the window is k₀..=N).
     pub window_start: usize,

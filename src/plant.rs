@@ -78,8 +78,11 @@ pub struct Plant {
 pub struct NamedWeights {
     /// NAME, from a-z 0-9 _ - (it names the output folder lqr-NAME).
     pub name: String,
+    /// `Q`: the state weight, a matrix or s meaning s·I (missing: I).
     pub q: Option<MatrixOrScalar>,
+    /// `R`: the input weight, a matrix or s meaning s·I (missing: I).
     pub r: Option<MatrixOrScalar>,
+    /// `N`: the cross weight (n×m, missing: zero).
     pub n: Option<Vec<Vec<f64>>>,
 }
 
@@ -121,6 +124,7 @@ pub struct PlantSpec {
     pub input_units: Option<Vec<String>>,
     /// `x0`: the initial state of the noise-free trajectories.
     pub x0: Option<Vec<f64>>,
+    /// The `[lqr.NAME]` tables, in file order.
     pub lqr: Vec<NamedWeights>,
 }
 

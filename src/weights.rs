@@ -29,11 +29,15 @@ use serde::Serialize;
 /// One weight matrix: s·I (any size), diag(d₁, …, d_k) (size k) or a full matrix.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum MatSpec {
+    /// s·I of whatever size the plant needs.
     ScaledIdentity(f64),
+    /// diag(d₁, …, d_k).
     Diag(Vec<f64>),
     /// A full matrix given inline (`file` = None) or read from `file` (the path as given).
     Full {
+        /// The matrix, as rows.
         rows: Vec<Vec<f64>>,
+        /// The file it was read from, as given after `@`.
         file: Option<String>,
     },
 }
@@ -42,7 +46,14 @@ pub enum MatSpec {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Source {
     /// Q, R and N written in the spec (N `None` is zero).
-    Inline { q: MatSpec, r: MatSpec, n: Option<MatSpec> },
+    Inline {
+        /// The state weight Q (n×n).
+        q: MatSpec,
+        /// The input weight R (m×m).
+        r: MatSpec,
+        /// The cross weight N (n×m); `None` is zero.
+        n: Option<MatSpec>,
+    },
     /// The plant file's `[lqr.NAME]` table.
     Plant(String),
 }
@@ -50,6 +61,7 @@ pub enum Source {
 /// A parsed `--lqr` spec.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WeightSpec {
+    /// Where the weights come from.
     pub source: Source,
     /// Folder-name form (`lqr-<label>`), only `[a-z0-9._-]`: NAME for a plant-file table;
     /// otherwise `q<Q>-r<R>[-n<N>]` where s·I is `<s>i` for Q and `<s>` for R, diag is

@@ -8,15 +8,16 @@
 #
 # Timing fields differ between any two runs; --diff masks them before comparing (JSON keys
 # with "time" in their name, "12.3 ms" in text, CSV columns whose header names a time in
-# seconds) and lists every other difference.
+# seconds, and summary.json's file sizes and digests, since the files they describe are
+# compared themselves) and lists every other difference.
 set -euo pipefail
 
 if [[ ${1:-} == --diff ]]; then
   before=$2 after=$3
   strip() {
     local tail_ms=''
-    [[ $1 == */sweep.stdout ]] && tail_ms='s/ +[0-9.]+$/ T/' # the table's last column is ms
-    sed -E 's/("[a-z_]*time[a-z_]*"): [-0-9.e+]+/\1: T/; s/[0-9.]+ ms\b/T ms/g; s/in [0-9.]+ s;/in T s;/'"${tail_ms:+; $tail_ms}" "$1" |
+    [[ $1 == */sweep.stdout ]] && tail_ms='s/ +[0-9.]+( +[a-z ]+)?$/ T\1/' # the ms column, before an optional method
+    sed -E 's/("[a-z_]*time[a-z_]*"|"bytes"|"sha256"): ("[0-9a-f]+"|[-0-9.e+]+)/\1: T/; s/[0-9.]+ ms\b/T ms/g; s/in [0-9.]+ s;/in T s;/'"${tail_ms:+; $tail_ms}" "$1" |
       awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /time_s$|solve_time/) t[i] = 1 }
                        NR > 1 { for (i in t) $i = "T" } { print }'
   }

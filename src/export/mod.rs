@@ -36,6 +36,7 @@ pub struct FileSet {
 }
 
 impl FileSet {
+    /// An empty file set.
     pub fn new() -> Self {
         Self::default()
     }

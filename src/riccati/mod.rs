@@ -97,8 +97,11 @@ impl std::str::FromStr for Method {
 /// ([`check_joint_psd`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LqrWeights {
+    /// State weight Q (n×n, symmetric).
     pub q: DMatrix<f64>,
+    /// Input weight R (m×m, symmetric; may be singular).
     pub r: DMatrix<f64>,
+    /// Cross weight N (n×m) of 2xᵀNu; `None` is zero.
     pub n: Option<DMatrix<f64>>,
 }
 

@@ -98,7 +98,9 @@ const DOTTED_SVG: (&str, &str) = ("#010204", "#222222");
 /// Figure size in CSS pixels (1/96 in). Parsed from `WxH`, e.g. `672x900`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlotSize {
+    /// Width in CSS pixels.
     pub width: u32,
+    /// Height in CSS pixels.
     pub height: u32,
 }
 
@@ -179,9 +181,13 @@ impl FromStr for PlotSize {
 /// Names and units of the plant's states and inputs (the panel labels).
 #[derive(Debug, Clone, Copy)]
 pub struct PlantMeta<'a> {
+    /// State names.
     pub states: &'a [String],
+    /// One unit per state (empty for none).
     pub state_units: &'a [String],
+    /// Input names.
     pub inputs: &'a [String],
+    /// One unit per input.
     pub input_units: &'a [String],
 }
 
