@@ -9,6 +9,8 @@
 //! residual is asserted against SciPy's tolerance in tests/darex.rs.
 //!
 //!     cargo bench --bench lqr
+// criterion_main! below defines an undocumented `pub fn main`.
+#![allow(missing_docs)]
 
 mod common;
 

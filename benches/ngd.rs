@@ -9,6 +9,8 @@
 //! Environment: NGDCTL_BENCH_MAX_N (largest random plant, default 32),
 //! NGDCTL_BENCH_THREADS (Clarabel max_threads for the single designs, default 0 = all
 //! cores, as `ngdctl design`).
+// criterion_main! below defines an undocumented `pub fn main`.
+#![allow(missing_docs)]
 
 mod common;
 

@@ -63,7 +63,7 @@ fn check_folder(dir: &Path) -> Value {
 /// summary's α. Returns that α.
 fn check_design(dir: &Path, reference: &BTreeMap<String, Vec<u8>>) -> String {
     let s = check_folder(dir);
-    let alpha = ngdctl::export::fmt_f64(s["alpha"].as_f64().unwrap());
+    let alpha = ngdctl::format::shortest(s["alpha"].as_f64().unwrap());
     let (_, k) = read_csv_matrix(&dir.join("gain.csv"));
     assert_eq!(k, mat(&s["gain"]), "summary's gain vs gain.csv");
     let (_, eig) = read_csv_matrix(&dir.join("closed_loop_eigenvalues.csv"));

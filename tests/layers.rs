@@ -16,8 +16,9 @@ const LAYERS: &[&[&str]] = &[
     &["cli"],
 ];
 
-/// What `export` may name: it formats reports and values and knows no mathematics.
-const EXPORT_MAY_NAME: &[&str] = &["error", "format", "report", "export", "plant"];
+/// Modules whose functions `export` may not call: it formats reports and values and does no
+/// mathematics (it may name their data types, e.g. `sim::Trajectory`).
+const MATHEMATICS: &[&str] = &["sim", "metrics", "ngd", "riccati", "linalg", "controllability", "c2d"];
 
 /// The command modules of `cli`, which name only the shared ones (mod, options, outputs…).
 const COMMANDS: &[&str] = &["certify", "compare", "completions", "design", "lqr", "plant", "sweep"];
@@ -68,6 +69,28 @@ fn named(text: &str, prefix: &str) -> Vec<String> {
     out
 }
 
+/// Every `module::function(` (a lowercase name followed by a parenthesis) of the given
+/// modules in `text`, e.g. `sim::simulate(`.
+fn function_calls(text: &str, modules: &[&str]) -> Vec<String> {
+    let mut out = Vec::new();
+    for m in modules {
+        let pat = format!("{m}::");
+        for (i, _) in text.match_indices(&pat) {
+            let before = text[..i].chars().next_back();
+            if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') {
+                continue; // part of a longer name
+            }
+            let rest = &text[i + pat.len()..];
+            let name: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+            let lower = name.chars().next().is_some_and(|c| c.is_ascii_lowercase());
+            if lower && rest[name.len()..].starts_with('(') {
+                out.push(format!("{m}::{name}"));
+            }
+        }
+    }
+    out
+}
+
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap().flatten() {
         let p = e.path();
@@ -101,8 +124,10 @@ fn modules_name_only_their_own_layer_or_lower_ones() {
                 }
                 _ => {}
             }
-            if top == "export" && !EXPORT_MAY_NAME.contains(&m.as_str()) && m != "Error" && m != "Result" {
-                violations.push(format!("src/{}: export names crate::{m} (mathematics)", rel.display()));
+        }
+        if top == "export" {
+            for call in function_calls(&text, MATHEMATICS) {
+                violations.push(format!("src/{}: export calls {call} (mathematics)", rel.display()));
             }
         }
         if let Some(cmd) = command {

@@ -13,6 +13,11 @@ pub struct Verified {
     pub lmi_relative: [f64; 3],
 }
 
+/// `x ≤ limit`, false for NaN (so a NaN never passes a check).
+fn within(x: f64, limit: f64) -> bool {
+    x.partial_cmp(&limit).is_some_and(|o| o.is_le())
+}
+
 /// Relative tolerance of every check (the crate's certificate uses the same 1e-9).
 pub const TOL: f64 = 1e-9;
 
@@ -49,13 +54,13 @@ pub fn verify(
     }
     let acl = a + b * k;
     let rho = acl.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-    if !(rho <= lambda.sqrt() + TOL) {
+    if !within(rho, lambda.sqrt() + TOL) {
         return Err(format!("rho(A+BK) = {rho} > sqrt(lambda) = {}", lambda.sqrt()));
     }
     let resid = a * y + b * f - y + sigma * (2.0 * alpha);
     let scale = fro(a) * fro(y) + fro(b) * fro(f) + fro(y) + 2.0 * alpha * fro(sigma);
     let equality_residual = fro(&resid) / scale;
-    if !(equality_residual <= TOL) {
+    if !within(equality_residual, TOL) {
         return Err(format!("equality residual {equality_residual:e}"));
     }
     let sym = |x: &DMatrix<f64>| (x + x.transpose()) * 0.5;
@@ -74,7 +79,7 @@ pub fn verify(
         let lo = ev.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = ev.iter().map(|x| x.abs()).fold(0.0, f64::max);
         lmi_relative[i] = lo / hi;
-        if !(lmi_relative[i] >= -TOL) {
+        if !within(-lmi_relative[i], TOL) {
             return Err(format!("LMI {}: relative min eigenvalue {:e}", i + 1, lmi_relative[i]));
         }
     }
