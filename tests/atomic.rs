@@ -131,11 +131,13 @@ fn sigkill_while_replacing_a_result_leaves_the_old_result_the_new_one_or_no_mark
     let mut mid_write = 0;
     let dest = root.join("dest");
     let trials = 80;
-    for i in 0..2 * trials {
+    // Staggered kill times over 0 … 1.1 × the time of a whole run; if that hit the writing
+    // too rarely, a round over 0.6 … 1.0 × (where the files are written); and if the killed
+    // runs were slower than the timed one (a loaded machine), a round over 0.5 … 3 ×.
+    let rounds = [(0.0, 1.1), (0.6, 0.4), (0.5, 2.5)];
+    for i in 0..rounds.len() * trials {
         copy_folder(&root.join("old"), &dest);
-        // Staggered kill times over 0 … 1.1 × the time of a whole run; if that hit the
-        // writing too rarely, a second round over 0.6 … 1.0 × (where the files are written).
-        let (from, span) = if i < trials { (0.0, 1.1) } else { (0.6, 0.4) };
+        let (from, span) = rounds[i / trials];
         let k = (i % trials) as f64;
         let delay = full.mul_f64(from + span * (k + 0.5) / trials as f64);
         let mut child = Command::new(bin())
@@ -160,7 +162,7 @@ fn sigkill_while_replacing_a_result_leaves_the_old_result_the_new_one_or_no_mark
                 if hidden.is_empty() { "" } else { "+temporaries" }
             ))
             .or_default() += 1;
-        if mid_write >= 5 && counts.contains_key("new") && i >= 20 || i + 1 == trials && mid_write > 0 {
+        if mid_write >= 5 && counts.contains_key("new") && i >= 20 || (i + 1) % trials == 0 && mid_write > 0 {
             break;
         }
     }
