@@ -22,6 +22,7 @@ mod corpus;
 mod design_oracle;
 mod exit_codes;
 mod figures;
+mod ipm;
 mod lqr_oracle;
 mod properties;
 mod recovery;

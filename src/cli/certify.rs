@@ -37,6 +37,8 @@ pub struct CertifyArgs {
     /// Contraction rate 0 < λ < 1.
     #[arg(long, default_value_t = ngd::DEFAULT_LAMBDA, allow_negative_numbers = true)]
     pub lambda: f64,
+    #[command(flatten)]
+    pub solver: super::design::SolverArg,
 }
 
 /// Reads an m×n gain CSV; errors name the file, the row/column and the problem.
@@ -104,7 +106,11 @@ pub fn run(args: CertifyArgs) -> Result<()> {
     if args.gain_sign == GainSign::Minus {
         k = -k;
     }
-    let d = ngd::certify_gain(&plant, &k, params, &ngd::DesignOptions::default())?;
+    let opts = ngd::DesignOptions {
+        solver: args.solver.into(),
+        ..Default::default()
+    };
+    let d = ngd::certify_gain(&plant, &k, params, &opts)?;
     let mut result: ControllerResult = super::design::controller_result(&plant, &d);
     result.summary["command"] = json!("certify");
     result.summary["gain_file"] = json!(args.gain.display().to_string());

@@ -71,6 +71,8 @@ pub struct CompareArgs {
     #[arg(long, value_name = "N", default_value_t = DEFAULT_RUNS, requires = "noise",
         allow_negative_numbers = true)]
     pub runs: usize,
+    #[command(flatten)]
+    pub solver: super::design::SolverArg,
 }
 
 /// The controller behind a row.
@@ -169,7 +171,10 @@ pub fn run(args: CompareArgs) -> Result<()> {
         .map(|s| lqr::solve(&plant, s, method))
         .collect::<Result<Vec<_>>>()?;
     let mut entries = Vec::new();
-    let opts = ngd::DesignOptions::default();
+    let opts = ngd::DesignOptions {
+        solver: args.solver.into(),
+        ..Default::default()
+    };
     for p in &params {
         let d = ngd::design(&plant, *p, &opts)?;
         let label = leaf(&design::default_dir(&plant, *p));

@@ -28,6 +28,35 @@ pub struct DesignArgs {
     /// The reduced formulation's gain barely moves with α: on the bundled plant, over α = 0.005 to 0.05, ‖K(α) − K(0.018)‖/‖K(0.018)‖ stays below 7.4 % (the full formulation's reaches 52 %).
     #[arg(long, value_enum, default_value_t = FormulationArg::Full)]
     pub formulation: FormulationArg,
+    #[command(flatten)]
+    pub solver: SolverArg,
+}
+
+/// `--solver`, shared by `design`, `sweep`, `certify` and `compare`.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct SolverArg {
+    /// The conic solver tried first; the other one follows it in the retry sequence
+    /// (docs/solver.md). Every point is polished and certified the same way.
+    #[arg(long = "solver", value_enum, default_value_t = SolverName::Clarabel)]
+    pub name: SolverName,
+}
+
+/// `--solver`: the command line's mirror of [`ngd::SolverChoice`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SolverName {
+    /// Clarabel (the default).
+    Clarabel,
+    /// ngd-ipm, the structure-exploiting interior-point method (much faster from n ≈ 16).
+    Ipm,
+}
+
+impl From<SolverArg> for ngd::SolverChoice {
+    fn from(s: SolverArg) -> Self {
+        match s.name {
+            SolverName::Clarabel => ngd::SolverChoice::Clarabel,
+            SolverName::Ipm => ngd::SolverChoice::Ipm,
+        }
+    }
 }
 
 /// `--formulation`: the command line's mirror of [`ngd::Formulation`] (the library type
@@ -69,6 +98,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
     let opts = ngd::DesignOptions {
         verbose: args.verbose_solver,
         formulation: args.formulation.into(),
+        solver: args.solver.into(),
         ..Default::default()
     };
     let (d, bisection) = match args.lambda {
@@ -151,8 +181,8 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
     }
 }
 
-/// summary.json's "solver": Clarabel's status for a solver point; for a constructed one
-/// "none", the method and the pole set (no solver ran).
+/// summary.json's "solver": the solver's name ("Clarabel" or "ngd-ipm") and status for a
+/// solver point; for a constructed one "none", the method and the pole set (no solver ran).
 fn solver_json(d: &NgdDesign) -> serde_json::Value {
     let last = d.attempts.last();
     match last.map(|a| &a.settings) {
@@ -166,13 +196,14 @@ fn solver_json(d: &NgdDesign) -> serde_json::Value {
             "solve_time_s": last.map(|a| a.solve_time),
             "attempts": d.attempts,
         }),
-        _ => json!({
-            "name": "Clarabel",
+        Some(ngd::Step::Solver(cfg)) => json!({
+            "name": cfg.solver.name(),
             "status": last.map(|a| a.status),
             "iterations": last.map(|a| a.iterations),
             "solve_time_s": last.map(|a| a.solve_time),
             "attempts": d.attempts,
         }),
+        None => json!({ "name": "none", "attempts": d.attempts }),
     }
 }
 
@@ -242,7 +273,8 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
                 a.solve_time * 1e3
             ),
             ngd::Step::Solver(cfg) => format!(
-                "solver: Clarabel ({}), {}, {} iterations, {:.1} ms",
+                "solver: {} ({}), {}, {} iterations, {:.1} ms",
+                cfg.solver.name(),
                 cfg.label,
                 a.status,
                 a.iterations,

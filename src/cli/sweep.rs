@@ -6,7 +6,7 @@ use super::Common;
 use crate::error::{Error, Result};
 use crate::export::{csv, fmt_f64, json, FileSet};
 use crate::grid::{self, Spacing};
-use crate::ngd::sweep::{run_grid, GridPoint};
+use crate::ngd::sweep::{run_grid_with, GridPoint};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use clap::Args;
 use serde_json::json;
@@ -34,6 +34,8 @@ pub struct SweepArgs {
     /// The conic program solved (see `ngdctl design --help`).
     #[arg(long, value_enum, default_value_t = super::design::FormulationArg::Full)]
     pub formulation: super::design::FormulationArg,
+    #[command(flatten)]
+    pub solver: super::design::SolverArg,
 }
 
 /// Real parts of the closed-loop eigenvalues sorted descending, paired with ΣP's
@@ -99,7 +101,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
         indicatif::ProgressBar::hidden()
     };
     let t0 = std::time::Instant::now();
-    let points = run_grid(&plant, &alphas, args.lambda, args.formulation.into(), &progress);
+    let opts = ngd::DesignOptions {
+        formulation: args.formulation.into(),
+        solver: args.solver.into(),
+        ..Default::default()
+    };
+    let points = run_grid_with(&plant, &alphas, args.lambda, &opts, &progress);
     progress.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
 

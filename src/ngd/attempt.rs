@@ -6,7 +6,9 @@ use clarabel::solver::SolverStatus;
 use serde::Serialize;
 
 /// How one attempt ended. The first twelve variants mirror Clarabel's `SolverStatus` (a
-/// solver step); the last two belong to the solver-free construction (docs/theory.md (c)).
+/// solver step; ngd-ipm's statuses map onto the same names, see [`From<ngd_ipm::Status>`]),
+/// `InvalidInput` is ngd-ipm's own, and the last two belong to the solver-free construction
+/// (docs/theory.md (c)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Status {
     /// Clarabel: the problem was not solved (the solver did not run).
@@ -33,6 +35,8 @@ pub enum Status {
     InsufficientProgress,
     /// Clarabel: terminated by a user callback.
     CallbackTerminated,
+    /// ngd-ipm: the problem data or the settings were rejected before any iteration.
+    InvalidInput,
     /// No solver ran: a point was built from a gain by docs/theory.md (c)'s construction.
     Constructed,
     /// No solver ran, and no point could be built (the pole placement was singular, or
@@ -59,8 +63,22 @@ impl From<SolverStatus> for Status {
     }
 }
 
+impl From<ngd_ipm::Status> for Status {
+    fn from(s: ngd_ipm::Status) -> Self {
+        match s {
+            ngd_ipm::Status::Solved => Status::Solved,
+            ngd_ipm::Status::AlmostSolved => Status::AlmostSolved,
+            ngd_ipm::Status::PrimalInfeasible => Status::PrimalInfeasible,
+            ngd_ipm::Status::DualInfeasible => Status::DualInfeasible,
+            ngd_ipm::Status::MaxIterations => Status::MaxIterations,
+            ngd_ipm::Status::NumericalError => Status::NumericalError,
+            ngd_ipm::Status::InvalidInput => Status::InvalidInput,
+        }
+    }
+}
+
 impl Status {
-    /// Clarabel's (full accuracy) certificate of primal infeasibility.
+    /// A solver's (full accuracy) certificate of primal infeasibility.
     pub fn is_infeasible(&self) -> bool {
         *self == Status::PrimalInfeasible
     }
@@ -84,19 +102,53 @@ impl std::fmt::Display for Status {
     }
 }
 
+/// Which conic solver a design tries first (the other one is its fallback, docs/solver.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverChoice {
+    /// Clarabel (sparse KKT interior point): the default, and the reference of the tests.
+    #[default]
+    Clarabel,
+    /// ngd-ipm (crates/ngd-ipm): the interior-point method that eliminates Theorem 1's
+    /// equality and works on the dense Schur complement; much faster from n ≈ 16 on.
+    Ipm,
+}
+
+impl SolverChoice {
+    /// The solver's name as summary.json's `solver.name` gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverChoice::Clarabel => "Clarabel",
+            SolverChoice::Ipm => "ngd-ipm",
+        }
+    }
+}
+
 /// One solver configuration of the retry sequence.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverConfig {
     /// The step's name, as listed in docs/solver.md.
     pub label: &'static str,
-    /// Clarabel's `direct_solve_method` ("faer" or "qdldl").
+    /// The solver that runs ("clarabel" or "ipm").
+    pub solver: SolverChoice,
+    /// Clarabel's `direct_solve_method` ("faer" or "qdldl"); "faer" (its dense Cholesky)
+    /// for ngd-ipm.
     pub direct_solve_method: &'static str,
-    /// Clarabel's `static_regularization_constant`.
+    /// Clarabel's `static_regularization_constant`, or ngd-ipm's `static_reg`.
     pub static_regularization_constant: f64,
-    /// Clarabel's `max_iter`.
+    /// The solver's iteration limit.
     pub max_iter: u32,
-    /// Whether the data is rescaled first ([`Scaling::balance`], exact).
+    /// Whether the data is rescaled first ([`Scaling::balance`], exact). Always false for
+    /// ngd-ipm, which balances the data itself (exactly, in powers of two).
     pub balanced: bool,
+}
+
+impl SolverConfig {
+    /// Whether the step solved balanced data (its own balancing for ngd-ipm): a primal
+    /// infeasibility certificate from such a step ends the retry sequence.
+    pub fn on_balanced_data(&self) -> bool {
+        self.balanced || self.solver == SolverChoice::Ipm
+    }
 }
 
 /// A solver-free step: a point built from a gain by docs/theory.md (c)'s construction.
@@ -115,11 +167,11 @@ pub struct Construction {
     pub balanced: bool,
 }
 
-/// What was run in one attempt: a Clarabel configuration or a construction.
+/// What was run in one attempt: a solver configuration or a construction.
 #[derive(Debug, Clone, Serialize)]
 #[serde(untagged)]
 pub enum Step {
-    /// A Clarabel solve of the conic program.
+    /// A solve of the conic program (Clarabel or ngd-ipm).
     Solver(SolverConfig),
     /// A solver-free construction.
     Construction(Construction),
@@ -177,20 +229,32 @@ impl Attempt {
     }
 }
 
-/// The documented retry sequence (docs/solver.md): Clarabel's defaults with the faer
-/// solver, the same on balanced data, then larger static regularisation (which cures
-/// NumericalError at the first iteration), qdldl, and regularisation on balanced data. A
-/// balanced step whose scaling is the identity is skipped. After the sequence, a design
-/// tries the solver-free points of [`super::construction`].
-pub fn retry_sequence() -> Vec<SolverConfig> {
+/// The documented retry sequence (docs/solver.md) for `first`, the solver tried first.
+/// Clarabel's steps: its defaults with the faer solver, the same on balanced data, then
+/// larger static regularisation (which cures NumericalError at the first iteration), qdldl,
+/// and regularisation on balanced data. ngd-ipm's one step ("ipm", its defaults) comes
+/// first with [`SolverChoice::Ipm`] and after Clarabel's steps with
+/// [`SolverChoice::Clarabel`]. A balanced step whose scaling is the identity is skipped.
+/// After the sequence, a design tries the solver-free points of [`super::construction`].
+pub fn retry_sequence(first: SolverChoice) -> Vec<SolverConfig> {
     let cfg = |label, direct_solve_method, static_regularization_constant, max_iter, balanced| SolverConfig {
         label,
+        solver: SolverChoice::Clarabel,
         direct_solve_method,
         static_regularization_constant,
         max_iter,
         balanced,
     };
-    vec![
+    let defaults = ngd_ipm::Settings::default();
+    let ipm = SolverConfig {
+        label: "ipm",
+        solver: SolverChoice::Ipm,
+        direct_solve_method: "faer",
+        static_regularization_constant: defaults.static_reg,
+        max_iter: defaults.max_iter,
+        balanced: false,
+    };
+    let clarabel = [
         cfg("faer", "faer", 1e-8, 200, false),
         cfg("faer, balanced data", "faer", 1e-8, 200, true),
         cfg("faer, static regularization 1e-6", "faer", 1e-6, 400, false),
@@ -203,5 +267,9 @@ pub fn retry_sequence() -> Vec<SolverConfig> {
             400,
             true,
         ),
-    ]
+    ];
+    match first {
+        SolverChoice::Ipm => std::iter::once(ipm).chain(clarabel).collect(),
+        SolverChoice::Clarabel => clarabel.into_iter().chain(std::iter::once(ipm)).collect(),
+    }
 }

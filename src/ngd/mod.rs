@@ -18,7 +18,7 @@ pub mod sdp;
 pub mod solve;
 pub mod sweep;
 
-pub use attempt::{retry_sequence, Attempt, Construction, SolverConfig, Status, Step};
+pub use attempt::{retry_sequence, Attempt, Construction, SolverChoice, SolverConfig, Status, Step};
 pub use polish::polish;
 pub use sdp::Formulation;
 pub use solve::solve;
@@ -122,6 +122,12 @@ pub struct DesignOptions {
     /// point is sought (default true; false hands every gain to the construction and the
     /// conic program, to show that they find no certifiable point either).
     pub spectrum_precheck: bool,
+    /// The solver tried first; the other one follows in the retry sequence
+    /// ([`retry_sequence`]). Default Clarabel.
+    pub solver: SolverChoice,
+    /// ngd-ipm's iteration limit, when not its default (200); for tests that make its step
+    /// fail.
+    pub ipm_max_iter: Option<u32>,
 }
 
 impl Default for DesignOptions {
@@ -134,6 +140,8 @@ impl Default for DesignOptions {
             iterative_refinement: None,
             fallback: true,
             spectrum_precheck: true,
+            solver: SolverChoice::Clarabel,
+            ipm_max_iter: None,
         }
     }
 }
@@ -147,7 +155,7 @@ impl DesignOptions {
 }
 
 /// Solves Theorem 1 for `plant` and certifies the result, walking the retry sequence until
-/// a point passes the certificate. Errors: [`Error::Infeasible`] when Clarabel proves
+/// a point passes the certificate. Errors: [`Error::Infeasible`] when a solver proves
 /// infeasibility, [`Error::CertificateFailed`] when points were returned but none
 /// certified, [`Error::SolverFailed`] otherwise.
 pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
@@ -366,7 +374,7 @@ fn synthesize(
         )));
     }
     let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
-    let mut walk = solve::walk(plant, params, opts, &retry_sequence(), &balance, fixed_gain)?;
+    let mut walk = solve::walk(plant, params, opts, &retry_sequence(opts.solver), &balance, fixed_gain)?;
     let mut design = walk.design.take();
     if design.is_none() && fixed_gain.is_none() && opts.fallback {
         design = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts);
@@ -393,7 +401,7 @@ fn no_design(plant: &Plant, at: &str, structure: &Feasibility, walk: &solve::Wal
         .join(", ");
     if walk.claimed_infeasible && *structure == Feasibility::Feasible {
         Error::SolverFailed(format!(
-            "no certified point for {at}, although Theorem 1 is feasible here by docs/theory.md (d) ({}); Clarabel's report of infeasibility is then a numerical failure (tried: {tried})",
+            "no certified point for {at}, although Theorem 1 is feasible here by docs/theory.md (d) ({}); the solver's report of infeasibility is then a numerical failure (tried: {tried})",
             if plant.uncontrollable.is_empty() {
                 "the plant passed the controllability test".to_string()
             } else {
@@ -401,8 +409,17 @@ fn no_design(plant: &Plant, at: &str, structure: &Feasibility, walk: &solve::Wal
             }
         ))
     } else if walk.claimed_infeasible {
+        let by = walk
+            .attempts
+            .iter()
+            .filter(|a| a.status.is_infeasible() || a.status.is_almost_infeasible())
+            .find_map(|a| match &a.settings {
+                Step::Solver(cfg) => Some(cfg.solver.name()),
+                Step::Construction(_) => None,
+            })
+            .unwrap_or("solver");
         Error::Infeasible(format!(
-            "Theorem 1 has no solution for {at} (Clarabel certificate of primal infeasibility; tried: {tried})"
+            "Theorem 1 has no solution for {at} ({by} certificate of primal infeasibility; tried: {tried})"
         ))
     } else if let Some(reason) = &walk.certificate_failure {
         Error::CertificateFailed(format!("{at}: {reason} (tried: {tried})"))

@@ -1,7 +1,8 @@
-//! The solver half of a design: one Clarabel step ([`solve`]) returns an uncertified point,
-//! and [`walk`] runs the retry sequence, judging each point with [`super::certify`].
+//! The solver half of a design: one solver step ([`solve`]: Clarabel, or ngd-ipm by
+//! [`solve_ipm`]) returns an uncertified point, and [`walk`] runs the retry sequence,
+//! judging each point with [`super::certify`].
 
-use super::attempt::{Attempt, SolverConfig, Status, Step};
+use super::attempt::{Attempt, SolverChoice, SolverConfig, Status, Step};
 use super::recovery::Scaling;
 use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
 use crate::error::{Error, Result};
@@ -10,9 +11,10 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver};
 use nalgebra::DMatrix;
 use std::time::Instant;
 
-/// One Clarabel step: Theorem 1 (with F = K Y when a gain is given, u = K x) built on the
-/// plant's data, or on the balanced data when `scaling` is given, solved with the step's
-/// settings, and the point (if any) mapped back to the original coordinates. Not certified.
+/// One solver step: Theorem 1 (with F = K Y when a gain is given, u = K x) built on the
+/// plant's data, or on the balanced data when `scaling` is given, solved by the step's
+/// solver with its settings, and the point (if any) mapped back to the original
+/// coordinates. Not certified.
 pub fn solve(
     plant: &Plant,
     params: NgdParams,
@@ -21,6 +23,9 @@ pub fn solve(
     scaling: Option<&Scaling>,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> Result<(Attempt, Option<Variables>)> {
+    if cfg.solver == SolverChoice::Ipm {
+        return Ok(solve_ipm(plant, params, opts, cfg, fixed_gain));
+    }
     let t0 = Instant::now();
     let scaled = scaling.map(|s| {
         (
@@ -70,6 +75,57 @@ pub fn solve(
     Ok((attempt, point))
 }
 
+/// One ngd-ipm step on the plant's data (ngd-ipm balances it itself, exactly, and returns
+/// the point in the plant's units). A reduced point's M is completed by
+/// [`sdp::complete_reduced`], as for Clarabel's. Not certified.
+pub fn solve_ipm(
+    plant: &Plant,
+    params: NgdParams,
+    opts: &DesignOptions,
+    cfg: &SolverConfig,
+    fixed_gain: Option<&DMatrix<f64>>,
+) -> (Attempt, Option<Variables>) {
+    let t0 = Instant::now();
+    let problem = ngd_ipm::Problem {
+        a: plant.a.clone(),
+        b: plant.b.clone(),
+        w: plant.w.clone(),
+        alpha: params.alpha,
+        lambda: params.lambda,
+        fixed_gain: fixed_gain.cloned(),
+        formulation: match opts.formulation {
+            sdp::Formulation::Full => ngd_ipm::Formulation::Full,
+            sdp::Formulation::Reduced => ngd_ipm::Formulation::Reduced,
+        },
+    };
+    let settings = ngd_ipm::Settings {
+        max_iter: opts.ipm_max_iter.unwrap_or(cfg.max_iter),
+        static_reg: cfg.static_regularization_constant,
+        ..ngd_ipm::Settings::default()
+    };
+    let sol = ngd_ipm::solve(&problem, &settings);
+    let status = Status::from(sol.status);
+    let point = sol.point.filter(|_| status.has_point()).map(|p| match p.m {
+        Some(m) => Variables {
+            y: p.y,
+            f: p.f,
+            sigma: p.sigma,
+            m,
+        },
+        None => sdp::complete_reduced(p.y, p.f, p.sigma, &plant.w, params.alpha),
+    });
+    let attempt = Attempt {
+        settings: Step::Solver(cfg.clone()),
+        status,
+        iterations: sol.iterations,
+        solve_time: t0.elapsed().as_secs_f64(),
+        certified: None,
+        failure: sol.message.filter(|_| point.is_none()),
+        scaling: None,
+    };
+    (attempt, point)
+}
+
 /// The outcome of [`walk`].
 pub struct Walk {
     /// Every attempt, in order.
@@ -83,10 +139,11 @@ pub struct Walk {
 }
 
 /// Runs the solver steps in order until one returns a point the certificate accepts. A
-/// balanced step whose scaling is the identity is skipped. Clarabel's PrimalInfeasible on
-/// balanced data (or data that balancing leaves unchanged) ends the walk; on unbalanced
-/// data it only skips to the balanced steps, because Clarabel reports it for feasible but
-/// badly scaled plants (docs/solver.md). AlmostPrimalInfeasible ends nothing.
+/// balanced step whose scaling is the identity is skipped. PrimalInfeasible on balanced
+/// data (ngd-ipm's, which balances itself, or data that balancing leaves unchanged) ends
+/// the walk; Clarabel's on unbalanced data only skips to the balanced steps, because
+/// Clarabel reports it for feasible but badly scaled plants (docs/solver.md).
+/// AlmostPrimalInfeasible ends nothing.
 pub fn walk(
     plant: &Plant,
     params: NgdParams,
@@ -103,7 +160,7 @@ pub fn walk(
     };
     let mut infeasible = false;
     for cfg in steps {
-        if cfg.balanced && balance.is_identity() || infeasible && !cfg.balanced {
+        if cfg.balanced && balance.is_identity() || infeasible && !cfg.on_balanced_data() {
             continue;
         }
         let scaling = cfg.balanced.then_some(balance);
@@ -126,7 +183,7 @@ pub fn walk(
         infeasible |= attempt.status.is_infeasible();
         out.claimed_infeasible |= attempt.status.is_infeasible() || attempt.status.is_almost_infeasible();
         out.attempts.push(attempt);
-        if infeasible && (cfg.balanced || balance.is_identity()) {
+        if infeasible && (cfg.on_balanced_data() || balance.is_identity()) {
             break;
         }
     }

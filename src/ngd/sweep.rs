@@ -32,9 +32,23 @@ pub fn run_grid(
     progress: &indicatif::ProgressBar,
 ) -> Vec<GridPoint> {
     let opts = ngd::DesignOptions {
-        max_threads: 1,
         formulation,
         ..Default::default()
+    };
+    run_grid_with(plant, alphas, lambda, &opts, progress)
+}
+
+/// [`run_grid`] with the given options (their `max_threads` is set to 1 per design).
+pub fn run_grid_with(
+    plant: &crate::plant::Plant,
+    alphas: &[f64],
+    lambda: f64,
+    opts: &ngd::DesignOptions,
+    progress: &indicatif::ProgressBar,
+) -> Vec<GridPoint> {
+    let opts = ngd::DesignOptions {
+        max_threads: 1,
+        ..opts.clone()
     };
     alphas
         .par_iter()
