@@ -42,21 +42,21 @@ fn project(acl: &DMatrix<f64>, y: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if neq == 0 {
         return Some(y.clone());
     }
-    let mut e = DMatrix::zeros(neq, nvar);
+    let mut e = faer::Mat::<f64>::zeros(neq, nvar);
     let mut col = 0;
     for j in 0..n {
         for i in 0..=j {
             let mut basis = DMatrix::zeros(n, n);
             basis[(i, j)] = 1.0;
             basis[(j, i)] = 1.0;
-            e.set_column(col, &nalgebra::DVector::from_vec(strict(&comm(&basis))));
+            for (r, x) in strict(&comm(&basis)).into_iter().enumerate() {
+                e[(r, col)] = x;
+            }
             col += 1;
         }
     }
-    let c = nalgebra::DVector::from_vec(strict(&comm(y)));
-    let scale = e.amax().max(f64::MIN_POSITIVE);
-    let svd = nalgebra::SVD::try_new(e, true, true, crate::linalg::EPS, 10_000)?;
-    let delta = svd.solve(&c, 1e-12 * scale).ok()?;
+    let c = strict(&comm(y));
+    let delta = least_norm(e, &c)?;
     let mut y2 = y.clone();
     let mut idx = 0;
     for j in 0..n {
@@ -69,4 +69,28 @@ fn project(acl: &DMatrix<f64>, y: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         }
     }
     crate::linalg::all_finite(&y2).then_some(y2)
+}
+
+/// The least-norm solution δ = E⁺c of E δ = c (E wide), from faer's thin SVD, singular
+/// values at most 1e-12·max|E_ij| treated as zero: δ = Σ_{σᵢ > tol} vᵢ (uᵢᵀc)/σᵢ. faer's
+/// blocked SVD takes seconds where nalgebra's took minutes at n = 64 (E is 2016 × 2080).
+fn least_norm(e: faer::Mat<f64>, c: &[f64]) -> Option<Vec<f64>> {
+    let scale = (0..e.ncols())
+        .flat_map(|j| (0..e.nrows()).map(move |i| (i, j)))
+        .fold(0.0f64, |m, (i, j)| m.max(e[(i, j)].abs()))
+        .max(f64::MIN_POSITIVE);
+    let tol = 1e-12 * scale;
+    let svd = e.thin_svd().ok()?;
+    let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
+    let mut delta = vec![0.0; e.ncols()];
+    for k in 0..s.nrows() {
+        if s[k].is_nan() || s[k] <= tol {
+            continue;
+        }
+        let coef = (0..u.nrows()).map(|i| u[(i, k)] * c[i]).sum::<f64>() / s[k];
+        for (i, d) in delta.iter_mut().enumerate() {
+            *d += v[(i, k)] * coef;
+        }
+    }
+    Some(delta)
 }
