@@ -273,7 +273,7 @@ fn finite_differences_only_between_points_of_the_same_method() {
         "--alpha",
         "0.005:0.05:10",
         "--lambda",
-        "0.5",
+        "0.2",
         "--out",
         "s",
         "--quiet",
@@ -290,7 +290,7 @@ fn finite_differences_only_between_points_of_the_same_method() {
     let rows = read("sweep.csv");
     let methods: Vec<String> = rows.iter().map(|r| r[12].clone()).collect();
     assert!(
-        methods.iter().any(|m| m == "clarabel") && methods.iter().any(|m| m == "constructive"),
+        methods.iter().any(|m| m != "constructive") && methods.iter().any(|m| m == "constructive"),
         "the test needs both kinds: {methods:?}"
     );
     let eig = read("eigenvalues.csv");

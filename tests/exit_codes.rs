@@ -138,7 +138,8 @@ fn each_exit_code_is_triggered() {
         d,
         &["design", "p.toml", "--alpha", "1e300"],
         6,
-        "solver failed: no usable point for alpha = 1",
+        // ngd-ipm reports PrimalInfeasible here; the theory (feasible) makes it exit 6.
+        "solver failed: no certified point for alpha = 1",
     );
     // 8: output.
     write(d, "a_file", "x");

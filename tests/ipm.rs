@@ -142,3 +142,63 @@ fn certify_with_the_ipm_agrees_with_clarabel_on_the_paper_gains() {
         assert_eq!(codes[0], Some(if i == 0 { 0 } else { 9 }), "{gain}");
     }
 }
+
+/// A plant ngd-ipm alone does not certify (crates/ngd-ipm/README.md, "Limitations"): with
+/// `--solver ipm` its step comes first, fails, and a later step produces the design.
+#[test]
+fn the_retry_falls_back_from_the_ipm_on_a_plant_it_fails() {
+    let fx = fixture("random_plants.json");
+    let case = fx["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "single_input_n14_m1_40")
+        .unwrap();
+    let m = |v: &Value| serde_json::to_string(v).unwrap();
+    let toml = format!(
+        "name = \"n14\"\nsample_time = 0.1\nA = {}\nB = {}\nW = {}\n",
+        m(&case["A"]),
+        m(&case["B"]),
+        m(&case["W"])
+    );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.toml"), toml).unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "design", "p.toml", "--alpha", "0.018", "--solver", "ipm", "--steps", "5", "--out", "r", "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o).1);
+    let s = summary(&dir.path().join("r"));
+    let attempts = s["solver"]["attempts"].as_array().unwrap();
+    assert!(attempts.len() >= 2, "{attempts:?}");
+    assert_eq!(attempts[0]["settings"]["label"], "ipm");
+    assert_ne!(attempts[0]["certified"], true, "{:?}", attempts[0]);
+    assert_eq!(attempts.last().unwrap()["certified"], true);
+    assert_ne!(s["solver"]["name"], "ngd-ipm");
+}
+
+/// `sweep --solver ipm` names the IPM in its method column.
+#[test]
+fn sweep_with_the_ipm_names_it_per_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "sweep",
+            "--alpha",
+            "0.01,0.018",
+            "--solver",
+            "ipm",
+            "--out",
+            "s",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o).1);
+    let (header, rows) = read_csv_rows(&dir.path().join("s/sweep.csv"));
+    let col = header.iter().position(|h| h == "method").unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r[col] == "ipm"), "{rows:?}");
+}

@@ -177,6 +177,8 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
     let p = qube();
     let alone = ngd::DesignOptions {
         fallback: false,
+        // Clarabel alone: the ngd-ipm step after Clarabel's stops at once (docs/solver.md).
+        ipm_max_iter: Some(1),
         ..Default::default()
     };
     for (alpha, solver_alone, with_fallback) in [

@@ -48,14 +48,15 @@ fn eigen_pairs(d: &NgdDesign) -> Vec<(nalgebra::Complex<f64>, f64)> {
         .collect()
 }
 
-/// How a sweep point's design was produced: "clarabel" (a solver point) or "constructive"
-/// (the solver-free pole-placement fallback, whose gain does not depend on α); None for a
-/// failed point.
+/// How a sweep point's design was produced: "clarabel" or "ipm" (a solver point) or
+/// "constructive" (the solver-free pole-placement fallback, whose gain does not depend on
+/// α); None for a failed point.
 fn method(p: &GridPoint) -> Option<&'static str> {
     let d = p.outcome.as_ref().ok()?;
-    Some(match d.attempts.last().is_some_and(|a| a.from_solver()) {
-        true => "clarabel",
-        false => "constructive",
+    Some(match d.attempts.last().map(|a| &a.settings) {
+        Some(ngd::Step::Solver(cfg)) if cfg.solver == ngd::SolverChoice::Ipm => "ipm",
+        Some(ngd::Step::Solver(_)) => "clarabel",
+        _ => "constructive",
     })
 }
 
