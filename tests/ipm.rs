@@ -202,3 +202,31 @@ fn sweep_with_the_ipm_names_it_per_point() {
     assert_eq!(rows.len(), 2);
     assert!(rows.iter().all(|r| r[col] == "ipm"), "{rows:?}");
 }
+
+/// The progress display is for terminals only: a design that runs for over 0.5 s (n = 32)
+/// with stderr a pipe writes nothing there.
+#[test]
+fn no_progress_reaches_a_non_terminal_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let plant = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/problems/ngd_random_n32.toml");
+    let o = run_in(
+        dir.path(),
+        &[
+            "design",
+            plant.to_str().unwrap(),
+            "--alpha",
+            "0.018",
+            "--solver",
+            "ipm",
+            "--steps",
+            "5",
+            "--out",
+            "r",
+        ],
+    );
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err, "", "stderr");
+    assert!(!out.contains("primal residual"), "{out}");
+    assert!(out.contains("solver: ngd-ipm (ipm), Solved"), "{out}");
+}

@@ -108,6 +108,7 @@ pub fn run(args: CertifyArgs) -> Result<()> {
     }
     let opts = ngd::DesignOptions {
         solver: args.solver.into(),
+        progress: super::design::shows_progress(&args.common),
         ..Default::default()
     };
     let d = ngd::certify_gain(&plant, &k, params, &opts)?;

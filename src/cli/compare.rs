@@ -173,6 +173,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let mut entries = Vec::new();
     let opts = ngd::DesignOptions {
         solver: args.solver.into(),
+        progress: super::design::shows_progress(&args.common),
         ..Default::default()
     };
     for p in &params {

@@ -78,6 +78,13 @@ impl From<FormulationArg> for ngd::Formulation {
     }
 }
 
+/// Whether long solves show progress (issue 19): stderr is a terminal, and neither --quiet
+/// nor --format json.
+pub fn shows_progress(common: &Common) -> bool {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal() && !common.quiet && !matches!(common.format, super::Format::Json)
+}
+
 /// `--lambda`: a value or `min`.
 #[derive(Debug, Clone, Copy)]
 pub enum Lambda {
@@ -99,6 +106,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
         verbose: args.verbose_solver,
         formulation: args.formulation.into(),
         solver: args.solver.into(),
+        progress: super::design::shows_progress(&args.common),
         ..Default::default()
     };
     let (d, bisection) = match args.lambda {

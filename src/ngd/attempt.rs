@@ -273,3 +273,49 @@ pub fn retry_sequence(first: SolverChoice) -> Vec<SolverConfig> {
         SolverChoice::Clarabel => clarabel.into_iter().chain(std::iter::once(ipm)).collect(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chosen_solver_goes_first_and_the_other_follows_before_the_construction() {
+        let labels = |s: SolverChoice| {
+            retry_sequence(s)
+                .iter()
+                .map(|c| (c.label, c.solver))
+                .collect::<Vec<_>>()
+        };
+        let clarabel = labels(SolverChoice::Clarabel);
+        let ipm = labels(SolverChoice::Ipm);
+        assert_eq!(clarabel.len(), 7);
+        assert_eq!(clarabel[0], ("faer", SolverChoice::Clarabel));
+        assert_eq!(clarabel[6], ("ipm", SolverChoice::Ipm));
+        assert_eq!(ipm[0], ("ipm", SolverChoice::Ipm));
+        assert_eq!(ipm[1..], clarabel[..6]);
+        let step = &retry_sequence(SolverChoice::Ipm)[0];
+        assert!(!step.balanced && step.on_balanced_data());
+        assert!(!retry_sequence(SolverChoice::Clarabel)[0].on_balanced_data());
+    }
+
+    #[test]
+    fn ipm_statuses_map_onto_the_same_names() {
+        use ngd_ipm::Status as S;
+        let cases = [
+            (S::Solved, Status::Solved),
+            (S::AlmostSolved, Status::AlmostSolved),
+            (S::PrimalInfeasible, Status::PrimalInfeasible),
+            (S::DualInfeasible, Status::DualInfeasible),
+            (S::MaxIterations, Status::MaxIterations),
+            (S::NumericalError, Status::NumericalError),
+            (S::InvalidInput, Status::InvalidInput),
+        ];
+        for (from, to) in cases {
+            assert_eq!(Status::from(from), to);
+        }
+        assert!(Status::from(S::PrimalInfeasible).is_infeasible());
+        assert!(!Status::from(S::MaxIterations).has_point());
+        assert_eq!(SolverChoice::Ipm.name(), "ngd-ipm");
+        assert_eq!(serde_json::to_value(SolverChoice::Ipm).unwrap(), "ipm");
+    }
+}

@@ -128,7 +128,14 @@ pub struct DesignOptions {
     /// ngd-ipm's iteration limit, when not its default (200); for tests that make its step
     /// fail.
     pub ipm_max_iter: Option<u32>,
+    /// Show ngd-ipm's progress on stderr (step label, iteration, residuals, gap, elapsed
+    /// time) once a solve has run for [`PROGRESS_AFTER`]; drawn only when stderr is a
+    /// terminal. Default false (the CLI sets it unless --quiet or --format json).
+    pub progress: bool,
 }
+
+/// How long a solve runs before [`DesignOptions::progress`] shows anything, seconds.
+pub const PROGRESS_AFTER: f64 = 0.5;
 
 impl Default for DesignOptions {
     fn default() -> Self {
@@ -142,6 +149,7 @@ impl Default for DesignOptions {
             spectrum_precheck: true,
             solver: SolverChoice::Clarabel,
             ipm_max_iter: None,
+            progress: false,
         }
     }
 }

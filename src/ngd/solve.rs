@@ -103,7 +103,24 @@ pub fn solve_ipm(
         static_reg: cfg.static_regularization_constant,
         ..ngd_ipm::Settings::default()
     };
-    let sol = ngd_ipm::solve(&problem, &settings);
+    let bar = opts.progress.then(|| {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_style(indicatif::ProgressStyle::with_template("{msg}").expect("a valid template"));
+        b
+    });
+    let mut report = |it: &ngd_ipm::Iteration| {
+        let elapsed = t0.elapsed().as_secs_f64();
+        if let (Some(b), true) = (&bar, elapsed >= super::PROGRESS_AFTER) {
+            b.set_message(format!(
+                "ngd-ipm ({}): iteration {}, primal residual {:.1e}, dual residual {:.1e}, gap {:.1e}, {elapsed:.1} s",
+                cfg.label, it.iteration, it.primal_residual, it.dual_residual, it.gap
+            ));
+        }
+    };
+    let sol = ngd_ipm::solve_with_progress(&problem, &settings, &mut report);
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     let status = Status::from(sol.status);
     let point = sol.point.filter(|_| status.has_point()).map(|p| match p.m {
         Some(m) => Variables {
