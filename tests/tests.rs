@@ -24,6 +24,7 @@ mod darex;
 mod design_oracle;
 mod exit_codes;
 mod figures;
+mod ipm;
 mod lqr_oracle;
 mod properties;
 mod recovery;

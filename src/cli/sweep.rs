@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::export::{csv, json, FileSet};
 use crate::format::{optional, shortest};
 use crate::grid::{self, Spacing};
-use crate::ngd::sweep::{run_grid, GridPoint};
+use crate::ngd::sweep::{run_grid_with, GridPoint};
 use crate::ngd::{self, NgdDesign, NgdParams};
 use clap::Args;
 use serde_json::json;
@@ -35,6 +35,8 @@ pub struct SweepArgs {
     /// The conic program solved (see `ngdctl design --help`).
     #[arg(long, value_enum, default_value_t = super::design::FormulationArg::Full)]
     pub formulation: super::design::FormulationArg,
+    #[command(flatten)]
+    pub solver: super::design::SolverArg,
 }
 
 /// Real parts of the closed-loop eigenvalues sorted descending, paired with ΣP's
@@ -47,14 +49,15 @@ fn eigen_pairs(d: &NgdDesign) -> Vec<(nalgebra::Complex<f64>, f64)> {
         .collect()
 }
 
-/// How a sweep point's design was produced: "clarabel" (a solver point) or "constructive"
-/// (the solver-free pole-placement fallback, whose gain does not depend on α); None for a
-/// failed point.
+/// How a sweep point's design was produced: "clarabel" or "ipm" (a solver point) or
+/// "constructive" (the solver-free pole-placement fallback, whose gain does not depend on
+/// α); None for a failed point.
 fn method(p: &GridPoint) -> Option<&'static str> {
     let d = p.outcome.as_ref().ok()?;
-    Some(match d.attempts.last().is_some_and(|a| a.from_solver()) {
-        true => "clarabel",
-        false => "constructive",
+    Some(match d.attempts.last().map(|a| &a.settings) {
+        Some(ngd::Step::Solver(cfg)) if cfg.solver == ngd::SolverChoice::Ipm => "ipm",
+        Some(ngd::Step::Solver(_)) => "clarabel",
+        _ => "constructive",
     })
 }
 
@@ -96,7 +99,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
         indicatif::ProgressBar::hidden()
     };
     let t0 = std::time::Instant::now();
-    let points = run_grid(&plant, &alphas, args.lambda, args.formulation.into(), &progress);
+    let opts = ngd::DesignOptions {
+        formulation: args.formulation.into(),
+        solver: args.solver.into(),
+        ..Default::default()
+    };
+    let points = run_grid_with(&plant, &alphas, args.lambda, &opts, &progress);
     progress.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
 
