@@ -726,11 +726,13 @@ fn full_q_matches_scipy_on_darex_1() {
         "{label}"
     );
     let mut want: Vec<String> = LQR_FILES.iter().map(|s| s.to_string()).collect();
-    want.push("q.csv".into());
+    want.extend(["q.csv".into(), "r.csv".into()]);
     want.sort();
     assert_eq!(tree(&folder), want);
     let (_, q) = read_csv_matrix(&folder.join("q.csv"));
     assert_eq!(q, mat(&c["Q"]));
+    let (header, r) = read_csv_matrix(&folder.join("r.csv"));
+    assert_eq!((header, r), (vec!["u1".to_string()], DMatrix::from_element(1, 1, 1.0)));
     assert_eq!(mat(&s["weights"]["Q"]), mat(&c["Q"]));
     assert_eq!(s["weights"]["spec"], "Q=[[9,6],[6,4]],R=I");
     assert_eq!(s["weights"]["origin"], "inline");
@@ -809,6 +811,13 @@ fn weights_from_files_with_cross_term_match_python_control() {
         assert_eq!(s["weights"]["spec"], "Q=@q.csv,R=@r.toml,N=@n.csv");
         assert_eq!(mat(&s["weights"]["N"]), mat(&c["N"]));
         assert_eq!(s["dare"]["method"], method);
+        // The weights are written back (R and N with the inputs as columns) and read again
+        // with @file as the same matrices.
+        for (file, key) in [("q.csv", "Q"), ("r.csv", "R"), ("n.csv", "N")] {
+            let (header, m) = read_csv_matrix(&folder.join(file));
+            assert_eq!(m, mat(&c[key]), "{file}");
+            assert_eq!(header.len(), m.ncols(), "{file}");
+        }
         let (_, k) = read_csv_matrix(&folder.join("gain.csv"));
         let dk = rel(&(-&k), &mat(&c["K_python"]));
         assert!(dk <= 1e-9, "{method}: −K vs python-control dlqr(A, B, Q, R, N): {dk:e}");

@@ -11,12 +11,9 @@ fn qube() -> plant::Plant {
     plant::load(None).unwrap()
 }
 
-/// u = K x with K the negated DARE gain for Q = qI, R = rI (the paper's LQR gains).
+/// The LQR gain (u = K x) for Q = qI, R = rI (the paper's LQR gains).
 fn lqr(p: &plant::Plant, q: f64, r: f64) -> DMatrix<f64> {
-    let w = riccati::LqrWeights {
-        q: DMatrix::identity(4, 4) * q,
-        r: DMatrix::identity(1, 1) * r,
-    };
+    let w = riccati::LqrWeights::new(DMatrix::identity(4, 4) * q, DMatrix::identity(1, 1) * r);
     riccati::dare(&p.a, &p.b, &w, riccati::Method::Doubling, &Default::default())
         .unwrap()
         .k

@@ -203,7 +203,10 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
                 assert!(d.certificate.passed, "{case}: {:?}", d.certificate);
                 let v = verify::verify_design(&p, &d);
                 assert!(v.is_ok(), "{case}: independent check: {v:?}");
-                assert!(d.k.iter().all(|x| ngdctl::format::shortest(*x).parse::<f64>() == Ok(*x)));
+                assert!(d
+                    .k
+                    .iter()
+                    .all(|x| ngdctl::format::shortest(*x).parse::<f64>() == Ok(*x)));
                 let c = ngd::certify_gain(&p, &d.k, params, &opts);
                 assert!(
                     c.is_ok(),

@@ -171,10 +171,10 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
         p: &d.p,
         stationary_covariance: &d.stationary_covariance,
         extra_matrices: vec![
-            ("sigma.csv", &d.sigma),
-            ("y.csv", &d.y),
-            ("f.csv", &d.f),
-            ("m.csv", &d.m),
+            ("sigma.csv", &plant.states, &d.sigma),
+            ("y.csv", &plant.states, &d.y),
+            ("f.csv", &plant.states, &d.f),
+            ("m.csv", &plant.states, &d.m),
         ],
         summary: json!({
             "command": "design",

@@ -123,12 +123,16 @@ pub fn weights_json(spec: &WeightSpec, w: &riccati::LqrWeights) -> Value {
 pub fn controller_result<'a>(plant: &'a Plant, c: &'a LqrController) -> ControllerResult<'a> {
     let d = &c.design;
     let s = &d.solution;
-    // q.csv has the states as its columns, like p.csv. (R and N are in summary.json; r.csv
-    // and n.csv need a per-file header in outputs::ControllerResult, see docs/lqr.md.)
-    let extra_matrices = match c.spec.is_full() {
-        true => vec![("q.csv", &d.weights.q)],
-        false => Vec::new(),
-    };
+    // q.csv has the states as its columns, like p.csv; r.csv and n.csv the inputs (R is
+    // m×m, N is n×m), so each reads back with `@file` as the same matrix.
+    let mut extra_matrices = Vec::new();
+    if c.spec.is_full() {
+        extra_matrices.push(("q.csv", &plant.states[..], &d.weights.q));
+        extra_matrices.push(("r.csv", &plant.inputs[..], &d.weights.r));
+        if let Some(n) = &d.weights.n {
+            extra_matrices.push(("n.csv", &plant.inputs[..], n));
+        }
+    }
     ControllerResult {
         plant,
         label: folder_name(&c.spec),

@@ -18,8 +18,9 @@ pub struct ControllerResult<'a> {
     pub eigenvalues: &'a [Complex<f64>],
     pub p: &'a DMatrix<f64>,
     pub stationary_covariance: &'a DMatrix<f64>,
-    /// Extra state-by-state matrices (e.g. sigma.csv, y.csv) written beside the common ones.
-    pub extra_matrices: Vec<(&'static str, &'a DMatrix<f64>)>,
+    /// Extra matrices written beside the common ones: file name, column names (the header
+    /// row) and the matrix, e.g. (`sigma.csv`, states, Σ) or (`r.csv`, inputs, R).
+    pub extra_matrices: Vec<(&'static str, &'a [String], &'a DMatrix<f64>)>,
     /// Controller-specific part of summary.json.
     pub summary: Value,
     /// Legend label in figures (the folder name, e.g. `ngd-alpha-0.018`).
@@ -75,8 +76,8 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
         "stationary_covariance.csv",
         csv::matrix(&plant.states, r.stationary_covariance),
     );
-    for (name, m) in &r.extra_matrices {
-        fs.add(*name, csv::matrix(&plant.states, m));
+    for (name, columns, m) in &r.extra_matrices {
+        fs.add(*name, csv::matrix(columns, m));
     }
     fs.add("trajectory.csv", csv::trajectory(&plant.states, &plant.inputs, tr));
     if common.plot {
