@@ -45,7 +45,9 @@ pub struct Variables {
 /// Design parameters: step size α > 0 and contraction rate 0 < λ < 1.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct NgdParams {
+    /// Step size α > 0 of the natural gradient flow.
     pub alpha: f64,
+    /// Contraction rate λ ∈ (0, 1): Theorem 1 gives ρ(A + BK) ≤ √λ.
     pub lambda: f64,
 }
 
@@ -72,20 +74,27 @@ impl NgdParams {
 /// A certified NGD design.
 #[derive(Debug, Clone)]
 pub struct NgdDesign {
+    /// α and λ.
     pub params: NgdParams,
+    /// Y = P⁻¹ (n×n), the polished point.
     pub y: DMatrix<f64>,
+    /// F = K Y (m×n).
     pub f: DMatrix<f64>,
+    /// Σ, the design variable of Theorem 1 (not the closed-loop covariance).
     pub sigma: DMatrix<f64>,
+    /// M (n×n).
     pub m: DMatrix<f64>,
     /// K = F Y⁻¹ (m×n), for u = K x.
     pub k: DMatrix<f64>,
     /// P = Y⁻¹.
     pub p: DMatrix<f64>,
+    /// A + BK.
     pub closed_loop: DMatrix<f64>,
     /// Eigenvalues of A + BK, by descending modulus.
     pub eigenvalues: Vec<Complex<f64>>,
     /// Σ∞ = (A+BK) Σ∞ (A+BK)ᵀ + W, the true closed-loop covariance.
     pub stationary_covariance: DMatrix<f64>,
+    /// Our own checks of the point, every one passed.
     pub certificate: Certificate,
     /// Every attempt, in order; the last one produced this design.
     pub attempts: Vec<Attempt>,
@@ -96,6 +105,7 @@ pub struct NgdDesign {
 /// Options for [`design`] and [`certify_gain`].
 #[derive(Debug, Clone)]
 pub struct DesignOptions {
+    /// The certificate's limits.
     pub tolerances: Tolerances,
     /// Print Clarabel's iteration log (to stderr).
     pub verbose: bool,
@@ -254,9 +264,12 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
     })
 }
 
-/// Result of [`min_lambda`]: the certified design at the smallest feasible λ found.
+/// Result of [`min_lambda`]: the certified design at the smallest λ the bisection certified
+/// numerically (not a smallest feasible λ: for a controllable plant the infimum is 0,
+/// docs/theory.md (d)).
 #[derive(Debug, Clone)]
 pub struct MinLambda {
+    /// The design at the smallest certified λ.
     pub design: NgdDesign,
     /// Largest λ found infeasible (or uncertifiable): the minimum lies in (lower, design λ].
     pub lower: f64,

@@ -43,16 +43,22 @@ pub enum Formulation {
 /// Which symmetric variable a term refers to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sym {
+    /// Y = P⁻¹.
     Y,
+    /// Σ.
     Sigma,
+    /// M.
     M,
 }
 
 /// Index layout of the decision vector.
 #[derive(Debug, Clone, Copy)]
 pub struct Layout {
+    /// Number of states.
     pub n: usize,
+    /// Number of inputs.
     pub m: usize,
+    /// Which variables are in the vector (full: Y, Σ, M, F; reduced: Y, F).
     pub formulation: Formulation,
 }
 
@@ -116,11 +122,17 @@ type Aff = (Vec<(usize, f64)>, f64);
 
 /// Conic data ready for `DefaultSolver::new(P, q, A, b, cones, settings)`.
 pub struct ConicData {
+    /// Where each variable's entries are in x.
     pub layout: Layout,
+    /// The objective's quadratic part (zero: a feasibility problem).
     pub p: CscMatrix<f64>,
+    /// The objective's linear part (zero).
     pub q: Vec<f64>,
+    /// The constraint matrix of A x + s = b.
     pub a: CscMatrix<f64>,
+    /// The constraint right-hand side b.
     pub b: Vec<f64>,
+    /// The cones of s: one zero cone, then the PSD cones.
     pub cones: Vec<SupportedConeT<f64>>,
 }
 

@@ -6,7 +6,9 @@ use rayon::prelude::*;
 
 /// One sweep point: α and its design or the reason it failed.
 pub struct GridPoint {
+    /// The step size of this point.
     pub alpha: f64,
+    /// The certified design, or why there is none.
     pub outcome: Result<NgdDesign>,
     /// Wall time of the whole design (all attempts), seconds.
     pub time: f64,
