@@ -52,11 +52,20 @@ fn named(text: &str, prefix: &str) -> Vec<String> {
     let mut rest = text;
     while let Some(i) = rest.find(prefix) {
         rest = &rest[i + prefix.len()..];
-        let ident = |s: &str| -> String { s.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect() };
+        let ident = |s: &str| -> String {
+            s.chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect()
+        };
         if let Some(group) = rest.strip_prefix('{') {
             // `crate::{a::b, c}`: the first segment of each item (nested groups are rare).
             let inner = &group[..group.find('}').unwrap_or(group.len())];
-            out.extend(inner.split(',').map(|item| ident(item.trim())).filter(|n| !n.is_empty()));
+            out.extend(
+                inner
+                    .split(',')
+                    .map(|item| ident(item.trim()))
+                    .filter(|n| !n.is_empty()),
+            );
         } else {
             let name = ident(rest);
             if !name.is_empty() {
@@ -81,7 +90,10 @@ fn function_calls(text: &str, modules: &[&str]) -> Vec<String> {
                 continue; // part of a longer name
             }
             let rest = &text[i + pat.len()..];
-            let name: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect();
             let lower = name.chars().next().is_some_and(|c| c.is_ascii_lowercase());
             if lower && rest[name.len()..].starts_with('(') {
                 out.push(format!("{m}::{name}"));
@@ -118,7 +130,9 @@ fn modules_name_only_their_own_layer_or_lower_ones() {
         let text = non_test_source(&std::fs::read_to_string(file).unwrap());
         for m in named(&text, "crate::") {
             match layer(&m) {
-                Some(l) if l > own => violations.push(format!("src/{}: names crate::{m} (a higher layer)", rel.display())),
+                Some(l) if l > own => {
+                    violations.push(format!("src/{}: names crate::{m} (a higher layer)", rel.display()))
+                }
                 None if m != "Error" && m != "Result" => {
                     violations.push(format!("src/{}: names crate::{m}, which has no layer", rel.display()))
                 }

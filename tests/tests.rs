@@ -25,6 +25,7 @@ mod design_oracle;
 mod exit_codes;
 mod figures;
 mod ipm;
+mod layers;
 mod lqr_oracle;
 mod properties;
 mod recovery;

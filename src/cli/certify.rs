@@ -38,7 +38,7 @@ pub struct CertifyArgs {
     #[arg(long, default_value_t = ngd::DEFAULT_LAMBDA, allow_negative_numbers = true)]
     pub lambda: f64,
     #[command(flatten)]
-    pub solver: super::design::SolverArg,
+    pub solver: super::ngd_results::SolverArg,
 }
 
 /// Reads an m×n gain CSV; errors name the file, the row/column and the problem.
@@ -108,11 +108,11 @@ pub fn run(args: CertifyArgs) -> Result<()> {
     }
     let opts = ngd::DesignOptions {
         solver: args.solver.into(),
-        progress: super::design::shows_progress(&args.common),
+        progress: super::ngd_results::shows_progress(&args.common),
         ..Default::default()
     };
     let d = ngd::certify_gain(&plant, &k, params, &opts)?;
-    let mut result: ControllerResult = super::design::controller_result(&plant, &d);
+    let mut result: ControllerResult = super::ngd_results::controller_result(&plant, &d);
     result.summary["command"] = json!("certify");
     result.summary["gain_file"] = json!(args.gain.display().to_string());
     result.summary["status"] = json!("ngd-representable");
@@ -126,7 +126,7 @@ pub fn run(args: CertifyArgs) -> Result<()> {
             args.gain.display(),
             params.alpha,
             params.lambda,
-            super::design::text(&plant, &d, &dir)
+            super::ngd_results::text(&plant, &d, &dir)
         )
     })?;
     Ok(())

@@ -3,9 +3,10 @@
 //! `metrics.csv`, `trajectories.csv` and `summary.json` in the compare folder. Everything is
 //! computed first and written only when every controller succeeded.
 
-use super::lqr::{self, LqrController, RiccatiArg};
+use super::lqr_results::{self as lqr, LqrController, RiccatiArg};
+use super::ngd_results as design;
 use super::outputs;
-use super::{design, Common};
+use super::Common;
 use crate::error::{Error, Result};
 use crate::export::{csv, json, svg, FileSet};
 use crate::format;
@@ -74,7 +75,7 @@ pub struct CompareArgs {
         allow_negative_numbers = true)]
     pub runs: usize,
     #[command(flatten)]
-    pub solver: super::design::SolverArg,
+    pub solver: super::ngd_results::SolverArg,
 }
 
 /// The controller behind a row.
@@ -175,7 +176,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let mut entries = Vec::new();
     let opts = ngd::DesignOptions {
         solver: args.solver.into(),
-        progress: super::design::shows_progress(&args.common),
+        progress: super::ngd_results::shows_progress(&args.common),
         ..Default::default()
     };
     for p in &params {

@@ -1,13 +1,12 @@
 //! `ngdctl design`: synthesise, certify, simulate and write one NGD design.
 
-use super::outputs::{self, ControllerResult};
+use super::ngd_results::{self as results, FormulationArg, SolverArg};
+use super::outputs;
 use super::Common;
 use crate::error::Result;
-use crate::ngd::{self, NgdDesign, NgdParams};
-use crate::plant::Plant;
+use crate::ngd::{self, NgdParams};
 use clap::Args;
 use serde_json::json;
-use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct DesignArgs {
@@ -32,59 +31,6 @@ pub struct DesignArgs {
     pub solver: SolverArg,
 }
 
-/// `--solver`, shared by `design`, `sweep`, `certify` and `compare`.
-#[derive(Debug, Clone, Copy, Args)]
-pub struct SolverArg {
-    /// The conic solver tried first; the other one follows it in the retry sequence
-    /// (docs/solver.md). Every point is polished and certified the same way.
-    #[arg(long = "solver", value_enum, default_value_t = SolverName::Clarabel)]
-    pub name: SolverName,
-}
-
-/// `--solver`: the command line's mirror of [`ngd::SolverChoice`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SolverName {
-    /// Clarabel (the default).
-    Clarabel,
-    /// ngd-ipm, the structure-exploiting interior-point method (much faster from n ≈ 16).
-    Ipm,
-}
-
-impl From<SolverArg> for ngd::SolverChoice {
-    fn from(s: SolverArg) -> Self {
-        match s.name {
-            SolverName::Clarabel => ngd::SolverChoice::Clarabel,
-            SolverName::Ipm => ngd::SolverChoice::Ipm,
-        }
-    }
-}
-
-/// `--formulation`: the command line's mirror of [`ngd::Formulation`] (the library type
-/// knows no argument parser).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FormulationArg {
-    /// Theorem 1 exactly as printed: Y, Σ, M, F.
-    Full,
-    /// Σ eliminated and M dropped (Σ ⪰ W instead of the two M-blocks); M rebuilt after.
-    Reduced,
-}
-
-impl From<FormulationArg> for ngd::Formulation {
-    fn from(f: FormulationArg) -> Self {
-        match f {
-            FormulationArg::Full => ngd::Formulation::Full,
-            FormulationArg::Reduced => ngd::Formulation::Reduced,
-        }
-    }
-}
-
-/// Whether long solves show progress (issue 19): stderr is a terminal, and neither --quiet
-/// nor --format json.
-pub fn shows_progress(common: &Common) -> bool {
-    use std::io::IsTerminal;
-    std::io::stderr().is_terminal() && !common.quiet && !matches!(common.format, super::Format::Json)
-}
-
 /// `--lambda`: a value or `min`.
 #[derive(Debug, Clone, Copy)]
 pub enum Lambda {
@@ -106,7 +52,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
         verbose: args.verbose_solver,
         formulation: args.formulation.into(),
         solver: args.solver.into(),
-        progress: super::design::shows_progress(&args.common),
+        progress: results::shows_progress(&args.common),
         ..Default::default()
     };
     let (d, bisection) = match args.lambda {
@@ -125,21 +71,21 @@ pub fn run(args: DesignArgs) -> Result<()> {
     };
     let (plant, d) = d;
     let params = d.params;
-    let mut result = controller_result(&plant, &d);
+    let mut result = results::controller_result(&plant, &d);
     if let Some(info) = bisection {
         result.summary["lambda_min_bisection"] = info;
     }
     let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
-    let (dir, summary) = outputs::write(&result, &tr, &args.common, default_dir(&plant, params))?;
+    let (dir, summary) = outputs::write(&result, &tr, &args.common, results::default_dir(&plant, params))?;
     outputs::print(&args.common, &summary, || {
-        let mut s = text(&plant, &d, &dir);
+        let mut s = results::text(&plant, &d, &dir);
         if let Some(b) = summary.get("lambda_min_bisection") {
             s += &format!(
                 "smallest feasible lambda: {} (bracket ({}, {}], {} solves)\n",
                 params.lambda, b["lower"], b["upper"], b["solves"]
             );
         }
-        if args.formulation == FormulationArg::Full && plant.n() >= REDUCED_HINT_N {
+        if args.formulation == FormulationArg::Full && plant.n() >= results::REDUCED_HINT_N {
             // Measured in docs/benchmarks.md: 4–5× at n = 16–32, the same admissible gains.
             s += &format!("hint: --formulation reduced solves the same Theorem 1 feasible set about 4x faster at this size (it returns a different point of it; docs/solver.md). {}\n", ngd::sdp::REDUCED_ALPHA_NOTE);
         }
@@ -147,157 +93,3 @@ pub fn run(args: DesignArgs) -> Result<()> {
     })?;
     Ok(())
 }
-
-/// out/<plant>/ngd-alpha-<α>[-lambda-<λ>]/.
-pub fn default_dir(plant: &Plant, p: NgdParams) -> PathBuf {
-    let mut name = format!("ngd-alpha-{}", crate::format::shortest(p.alpha));
-    if p.lambda != ngd::DEFAULT_LAMBDA {
-        name += &format!("-lambda-{}", crate::format::shortest(p.lambda));
-    }
-    PathBuf::from("out").join(&plant.name).join(name)
-}
-
-/// Files and summary fields of an NGD design.
-pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerResult<'a> {
-    ControllerResult {
-        plant,
-        label: default_dir(plant, d.params)
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        contraction_radius: Some(d.params.lambda.sqrt()),
-        k: &d.k,
-        eigenvalues: &d.eigenvalues,
-        p: &d.p,
-        stationary_covariance: &d.stationary_covariance,
-        extra_matrices: vec![
-            ("sigma.csv", &plant.states, &d.sigma),
-            ("y.csv", &plant.states, &d.y),
-            ("f.csv", &plant.states, &d.f),
-            ("m.csv", &plant.states, &d.m),
-        ],
-        summary: json!({
-            "command": "design",
-            "controller": "ngd",
-            "alpha": d.params.alpha,
-            "lambda": d.params.lambda,
-            "status": "certified",
-            "solver": solver_json(d),
-            "certificate": d.certificate,
-            "formulation": d.formulation,
-            "note": "sigma.csv is the design variable Sigma of Theorem 1, not the closed-loop covariance; stationary_covariance.csv is the true Sigma_inf = (A+BK) Sigma_inf (A+BK)^T + W",
-        }),
-    }
-}
-
-/// summary.json's "solver": the solver's name ("Clarabel" or "ngd-ipm") and status for a
-/// solver point; for a constructed one "none", the method and the pole set (no solver ran).
-fn solver_json(d: &NgdDesign) -> serde_json::Value {
-    let last = d.attempts.last();
-    match last.map(|a| &a.settings) {
-        Some(ngd::Step::Construction(c)) => json!({
-            "name": "none",
-            "method": c.method,
-            "poles": c.poles,
-            "balanced": c.balanced,
-            "status": last.map(|a| a.status),
-            "iterations": last.map(|a| a.iterations),
-            "solve_time_s": last.map(|a| a.solve_time),
-            "attempts": d.attempts,
-        }),
-        Some(ngd::Step::Solver(cfg)) => json!({
-            "name": cfg.solver.name(),
-            "status": last.map(|a| a.status),
-            "iterations": last.map(|a| a.iterations),
-            "solve_time_s": last.map(|a| a.solve_time),
-            "attempts": d.attempts,
-        }),
-        None => json!({ "name": "none", "attempts": d.attempts }),
-    }
-}
-
-/// The human-readable report of a certified design.
-pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
-    let c = &d.certificate;
-    let last = d.attempts.last();
-    let mut s = format!(
-        "NGD design: {} ({}), alpha = {}, lambda = {}\n",
-        plant.name, plant.origin, d.params.alpha, d.params.lambda
-    );
-    s += "gain K (u = K x; MATLAB/python-control dlqr use u = -K x):\n";
-    s += &outputs::matrix_table(&plant.inputs, &plant.states, &d.k);
-    s += &format!("closed-loop eigenvalues: {}\n", outputs::eigen_list(&d.eigenvalues));
-    s += &format!("certificate: {}\n", if c.passed { "PASSED" } else { "FAILED" });
-    for ch in &c.checks {
-        s += &format!(
-            "  {:<52} {:>12.4e} {} {:.3e}  {}\n",
-            ch.name,
-            ch.value,
-            ch.relation,
-            ch.limit,
-            match (ch.informative, ch.passed) {
-                (false, _) => "uninformative (limit above 1% of rho)",
-                (true, true) => "ok",
-                (true, false) => "FAIL",
-            }
-        );
-    }
-    s += &format!("  Theorem 2 bound on alpha: 1/rho(Sigma P) = {:.6}\n", c.alpha_bound);
-    s += &format!(
-        "  trace Sigma (design) = {:.6}, trace Sigma_inf (true stationary covariance) = {:.6}, ||Sigma - Sigma_inf||/||Sigma_inf|| = {:.3}\n",
-        c.trace_sigma, c.trace_stationary, c.sigma_vs_stationary_relative
-    );
-    if let Some(raw) = &c.before_polish {
-        s += &format!(
-            "  before polishing (the point as returned): equality residual {:.3e}, LMI min eigenvalues (scaled) {:.3e}, {:.3e}, {:.3e}, asymmetry {:.1e}\n",
-            raw.equality_residual,
-            raw.lmi_min_eig_scaled[0],
-            raw.lmi_min_eig_scaled[1],
-            raw.lmi_min_eig_scaled[2],
-            raw.asymmetry
-        );
-    }
-    s += &format!(
-        "  kappa(Y) = {:.3e} (the eigenvalue-identity limit grows with its square root); ||L^-1 (A+BK) L - (I - 2 alpha L^-1 Sigma L^-T)|| = {:.3e} (Y = L L^T)\n",
-        c.y_condition, c.eigen_identity_basis_error
-    );
-    if let Some(a) = last {
-        s += &match &a.settings {
-            ngd::Step::Construction(con) => format!(
-                "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
-                con.method,
-                match con.poles.is_empty() {
-                    true => String::new(),
-                    false => format!(
-                        " at poles {}",
-                        outputs::eigen_list(
-                            &con.poles
-                                .iter()
-                                .map(|&p| nalgebra::Complex::new(p, 0.0))
-                                .collect::<Vec<_>>()
-                        )
-                    ),
-                },
-                if con.balanced { ", built in balanced units" } else { "" },
-                a.solve_time * 1e3
-            ),
-            ngd::Step::Solver(cfg) => format!(
-                "solver: {} ({}), {}, {} iterations, {:.1} ms",
-                cfg.solver.name(),
-                cfg.label,
-                a.status,
-                a.iterations,
-                a.solve_time * 1e3
-            ),
-        };
-        if d.attempts.len() > 1 {
-            s += &format!(" (attempt {} of the retry sequence)", d.attempts.len());
-        }
-        s.push('\n');
-    }
-    s += &format!("wrote {}\n", dir.display());
-    s
-}
-
-/// From this n on, the text report of a full-formulation design suggests the reduced one.
-const REDUCED_HINT_N: usize = 16;

@@ -6,6 +6,8 @@ mod compare;
 mod completions;
 mod design;
 mod lqr;
+mod lqr_results;
+mod ngd_results;
 mod outputs;
 mod plant;
 mod sweep;

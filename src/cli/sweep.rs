@@ -33,10 +33,10 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = ngd::DEFAULT_LAMBDA, allow_negative_numbers = true)]
     pub lambda: f64,
     /// The conic program solved (see `ngdctl design --help`).
-    #[arg(long, value_enum, default_value_t = super::design::FormulationArg::Full)]
-    pub formulation: super::design::FormulationArg,
+    #[arg(long, value_enum, default_value_t = super::ngd_results::FormulationArg::Full)]
+    pub formulation: super::ngd_results::FormulationArg,
     #[command(flatten)]
-    pub solver: super::design::SolverArg,
+    pub solver: super::ngd_results::SolverArg,
 }
 
 /// Real parts of the closed-loop eigenvalues sorted descending, paired with ΣP's

@@ -1,0 +1,173 @@
+//! How an LQR controller becomes output, shared by `lqr` and `compare`: the `--riccati`
+//! option, parsing and solving `--lqr` specs, the default folder, the files and
+//! summary.json fields, and the text report.
+
+use super::outputs::{self, ControllerResult};
+use crate::error::{Error, Result};
+use crate::export;
+use crate::format;
+use crate::plant::Plant;
+use crate::riccati::{self, DareOptions, LqrDesign, Method};
+use crate::weights::{self, WeightSpec};
+use clap::{Args, ValueEnum};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// `--riccati`, shared by `lqr` and `compare`.
+#[derive(Debug, Args)]
+pub struct RiccatiArg {
+    /// DARE method: structured doubling (quadratic convergence) or the plain fixed-point
+    /// iteration (linear), both polished by Newton–Kleinman–Hewer; where they cannot give
+    /// the stabilizing solution (R singular, Q blind to an unstable mode) the robust path
+    /// runs and summary.json says so. `newton` runs the robust path directly: Newton–Hewer
+    /// from the stabilizing gain of a regularized problem.
+    #[arg(long = "riccati", value_enum, default_value_t = RiccatiChoice::Doubling)]
+    pub method: RiccatiChoice,
+}
+
+/// The values of `--riccati`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RiccatiChoice {
+    Doubling,
+    Plain,
+    Newton,
+}
+
+impl RiccatiArg {
+    pub fn method(&self) -> Method {
+        match self.method {
+            RiccatiChoice::Doubling => Method::Doubling,
+            RiccatiChoice::Plain => Method::Plain,
+            RiccatiChoice::Newton => Method::Newton,
+        }
+    }
+}
+
+/// One solved LQR controller: the spec and the library's design.
+pub struct LqrController {
+    pub spec: WeightSpec,
+    pub design: LqrDesign,
+}
+
+/// Parses every `--lqr` value; two specs with the same label (the same weights) are an error.
+pub fn parse_specs(raw: &[String]) -> Result<Vec<WeightSpec>> {
+    let mut specs: Vec<WeightSpec> = Vec::with_capacity(raw.len());
+    for (s, text) in raw.iter().map(|s| (weights::parse_weight_spec(s), s)) {
+        let s = s?;
+        if let Some(prev) = specs.iter().find(|p| p.label == s.label) {
+            return Err(Error::Usage(format!(
+                "--lqr \"{text}\": the same weights as an earlier --lqr ({prev}); each controller needs its own folder lqr-{}",
+                s.label
+            )));
+        }
+        specs.push(s);
+    }
+    Ok(specs)
+}
+
+/// Folder name `lqr-<label>`.
+pub fn folder_name(spec: &WeightSpec) -> String {
+    format!("lqr-{}", spec.label)
+}
+
+/// out/<plant>/lqr-<label>/.
+pub fn default_dir(plant: &Plant, spec: &WeightSpec) -> PathBuf {
+    PathBuf::from("out").join(&plant.name).join(folder_name(spec))
+}
+
+/// Resolves the spec for the plant (a weight problem is a usage error) and designs the
+/// controller ([`riccati::dlqr`]); solver errors name the spec.
+pub fn solve(plant: &Plant, spec: &WeightSpec, method: Method) -> Result<LqrController> {
+    let weights = spec.resolve(plant)?;
+    let design = riccati::dlqr(plant, &weights, method, &DareOptions::default()).map_err(|e| match e {
+        Error::Usage(m) => Error::Usage(format!("--lqr \"{spec}\": {m}")),
+        Error::Numerical(m) => Error::Numerical(format!("--lqr \"{spec}\": {m}")),
+        Error::Infeasible(m) => Error::Infeasible(format!("--lqr \"{spec}\": {m}")),
+        e => e,
+    })?;
+    Ok(LqrController {
+        spec: spec.clone(),
+        design,
+    })
+}
+
+/// The `weights` block of summary.json: the spec, its label and origin, and the full Q, R,
+/// N (N null when zero).
+pub fn weights_json(spec: &WeightSpec, w: &riccati::LqrWeights) -> Value {
+    json!({
+        "spec": spec.to_string(),
+        "label": spec.label,
+        "origin": spec.origin(),
+        "Q": export::json::matrix(&w.q),
+        "R": export::json::matrix(&w.r),
+        "N": w.n.as_ref().map(export::json::matrix),
+    })
+}
+
+/// Files and summary fields of an LQR controller (`command` is "lqr"; compare overrides it).
+pub fn controller_result<'a>(plant: &'a Plant, c: &'a LqrController) -> ControllerResult<'a> {
+    let d = &c.design;
+    let s = &d.solution;
+    // q.csv has the states as its columns, like p.csv; r.csv and n.csv the inputs (R is
+    // m×m, N is n×m), so each reads back with `@file` as the same matrix.
+    let mut extra_matrices = Vec::new();
+    if c.spec.is_full() {
+        extra_matrices.push(("q.csv", &plant.states[..], &d.weights.q));
+        extra_matrices.push(("r.csv", &plant.inputs[..], &d.weights.r));
+        if let Some(n) = &d.weights.n {
+            extra_matrices.push(("n.csv", &plant.inputs[..], n));
+        }
+    }
+    ControllerResult {
+        plant,
+        label: folder_name(&c.spec),
+        contraction_radius: None,
+        k: &s.k,
+        eigenvalues: &s.eigenvalues,
+        p: &s.p,
+        stationary_covariance: &d.stationary_covariance,
+        extra_matrices,
+        summary: json!({
+            "command": "lqr",
+            "controller": "lqr",
+            "status": "converged",
+            "weights": weights_json(&c.spec, &d.weights),
+            "dare": s.stats(),
+            "spectral_radius": s.closed_loop_radius,
+            "trace_stationary_covariance": d.stationary_covariance.trace(),
+            "note": "K = -(R + B^T P B)^-1 (B^T P A + N^T) for u = K x (cost sum x'Qx + 2x'Nu + u'Ru); MATLAB's and python-control's dlqr return -K. p.csv is the stabilizing DARE solution P; stationary_covariance.csv is Sigma_inf = (A+BK) Sigma_inf (A+BK)^T + W",
+        }),
+    }
+}
+
+/// The human-readable report of one LQR controller.
+pub fn text(plant: &Plant, c: &LqrController, dir: &Path) -> String {
+    let s = &c.design.solution;
+    let mut t = format!("LQR: {} ({}), {}\n", plant.name, plant.origin, c.spec);
+    t += "gain K (u = K x; MATLAB/python-control dlqr use u = -K x):\n";
+    t += &outputs::matrix_table(&plant.inputs, &plant.states, &s.k);
+    t += &format!("closed-loop eigenvalues: {}\n", outputs::eigen_list(&s.eigenvalues));
+    t += &format!("spectral radius rho(A+BK) = {:.9}\n", s.closed_loop_radius);
+    let unit = s.method.pass_unit();
+    if let Some(why) = &s.fallback {
+        t += &format!(
+            "DARE: {} did not give the stabilizing solution ({why}); solved by newton\n",
+            s.requested
+        );
+    }
+    t += &format!(
+        "DARE ({}): {} {unit}, {} Newton step{}, relative residual {:.3e} (before Newton {:.3e})\n",
+        s.method,
+        s.passes,
+        s.newton_steps,
+        if s.newton_steps == 1 { "" } else { "s" },
+        s.residual,
+        s.residual_before_newton
+    );
+    t += &format!(
+        "trace Sigma_inf (stationary covariance) = {}\n",
+        format::sig(c.design.stationary_covariance.trace())
+    );
+    t += &format!("wrote {}\n", dir.display());
+    t
+}
