@@ -92,8 +92,9 @@ def test_usage_errors(qube):
         ngdctl.design(qube.A, qube.B, 1e-4, 0.018, formulation="sparse")
     with pytest.raises(ngdctl.UsageError, match="unknown DARE method"):
         ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, method="schur")
-    with pytest.raises(ngdctl.UsageError, match="R is not positive definite"):
-        ngdctl.lqr(qube.A, qube.B, np.eye(4), 0.0)
+    # R may be singular (the DARE needs only R + B^T P B > 0), but not indefinite.
+    with pytest.raises(ngdctl.UsageError, match="R is not positive semidefinite"):
+        ngdctl.lqr(qube.A, qube.B, np.eye(4), -1.0)
     with pytest.raises(ngdctl.UsageError, match="K is 1x3, the plant needs 1x4"):
         ngdctl.certify(qube.A, qube.B, 1e-4, np.ones((1, 3)), 0.018)
 
