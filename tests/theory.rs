@@ -198,7 +198,18 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
             } else {
                 format!("{l:.4}")
             };
-            assert_eq!(shown, want, "alpha {alpha}, fallback {}: {l}", opts.fallback);
+            // Where the numerics give out depends on the BLAS underneath: the quoted digits
+            // are the default pure-Rust backend's (docs/theory.md says so); with OpenBLAS
+            // they move (0.51 and 0.0048 at α = 0.01), so there only the order is checked.
+            if cfg!(feature = "openblas") {
+                let quoted: f64 = want.parse().unwrap();
+                assert!(
+                    l > 0.5 * quoted && l < 1.5 * quoted,
+                    "alpha {alpha}, openblas: {l} vs {want}"
+                );
+            } else {
+                assert_eq!(shown, want, "alpha {alpha}, fallback {}: {l}", opts.fallback);
+            }
             assert_eq!(
                 a.design.attempts.last().unwrap().from_solver(),
                 !opts.fallback,

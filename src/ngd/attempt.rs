@@ -215,6 +215,27 @@ pub struct Attempt {
 }
 
 impl Attempt {
+    /// The record of a solver step that ran `cfg` for `iterations` since `started`, before the
+    /// certificate has judged its point (`certified` is set by the caller).
+    pub fn of_solver_step(
+        cfg: &SolverConfig,
+        status: Status,
+        iterations: u32,
+        started: std::time::Instant,
+        failure: Option<String>,
+        scaling: Option<Scaling>,
+    ) -> Self {
+        Attempt {
+            settings: Step::Solver(cfg.clone()),
+            status,
+            iterations,
+            solve_time: started.elapsed().as_secs_f64(),
+            certified: None,
+            failure,
+            scaling,
+        }
+    }
+
     /// Whether the point came from a solver (false for a construction).
     pub fn from_solver(&self) -> bool {
         matches!(self.settings, Step::Solver(_))

@@ -2,7 +2,7 @@
 //! [`solve_ipm`]) returns an uncertified point, and [`walk`] runs the retry sequence,
 //! judging each point with [`super::certify`].
 
-use super::attempt::{Attempt, SolverChoice, SolverConfig, Status, Step};
+use super::attempt::{Attempt, SolverChoice, SolverConfig, Status};
 use super::recovery::Scaling;
 use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
 use crate::error::{Error, Result};
@@ -63,15 +63,7 @@ pub fn solve(
             None => v,
         }
     });
-    let attempt = Attempt {
-        settings: Step::Solver(cfg.clone()),
-        status,
-        iterations: sol.iterations,
-        solve_time: t0.elapsed().as_secs_f64(),
-        certified: None,
-        failure: None,
-        scaling: scaling.cloned(),
-    };
+    let attempt = Attempt::of_solver_step(cfg, status, sol.iterations, t0, None, scaling.cloned());
     Ok((attempt, point))
 }
 
@@ -131,15 +123,8 @@ pub fn solve_ipm(
         },
         None => sdp::complete_reduced(p.y, p.f, p.sigma, &plant.w, params.alpha),
     });
-    let attempt = Attempt {
-        settings: Step::Solver(cfg.clone()),
-        status,
-        iterations: sol.iterations,
-        solve_time: t0.elapsed().as_secs_f64(),
-        certified: None,
-        failure: sol.message.filter(|_| point.is_none()),
-        scaling: None,
-    };
+    let failure = sol.message.filter(|_| point.is_none());
+    let attempt = Attempt::of_solver_step(cfg, status, sol.iterations, t0, failure, None);
     (attempt, point)
 }
 
