@@ -129,16 +129,7 @@ pub fn eigenvalue_map(
 
 /// One legend entry per series (its colour and marker shape), and the circle |z| = radius.
 fn legend_entries(series: &[(&str, &[Complex<f64>])], radius: Option<f64>) -> Vec<LegendEntry> {
-    let count = series.len();
-    let mut legend: Vec<LegendEntry> = series
-        .iter()
-        .enumerate()
-        .map(|(i, (label, _))| LegendEntry {
-            label: label.to_string(),
-            color: color(i, count),
-            glyph: Glyph::Marker(Shape::nth(i)),
-        })
-        .collect();
+    let mut legend = series_entries(series, |i| Glyph::Marker(Shape::nth(i)));
     if let Some(r) = radius {
         legend.push(LegendEntry {
             label: format!("|z| = {}", crate::format::short(r)),

@@ -25,6 +25,20 @@ pub(super) const LEGEND_SAMPLE: f64 = 16.0;
 
 pub(super) const LEGEND_ROW: f64 = LEGEND_PX * 1.45;
 
+/// One entry per labelled series, in the series' colours, with the glyph of series `i`.
+pub(super) fn series_entries<T>(series: &[(&str, T)], glyph: impl Fn(usize) -> Glyph) -> Vec<LegendEntry> {
+    let count = series.len();
+    series
+        .iter()
+        .enumerate()
+        .map(|(i, (label, _))| LegendEntry {
+            label: label.to_string(),
+            color: color(i, count),
+            glyph: glyph(i),
+        })
+        .collect()
+}
+
 pub(super) fn legend_entry_width(e: &LegendEntry) -> f64 {
     LEGEND_SAMPLE + 4.0 + text_width(&e.label, LEGEND_PX)
 }

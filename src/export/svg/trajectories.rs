@@ -68,15 +68,7 @@ pub fn trajectory_figure(
         }
         panels.push(panel);
     }
-    let mut legend: Vec<LegendEntry> = series
-        .iter()
-        .enumerate()
-        .map(|(i, (label, _))| LegendEntry {
-            label: label.to_string(),
-            color: color(i, count),
-            glyph: Glyph::Line,
-        })
-        .collect();
+    let mut legend = series_entries(series, |_| Glyph::Line);
     if band.is_some_and(|b| !b.is_empty()) {
         legend.push(LegendEntry {
             label: "mean ± 2σ".into(),
