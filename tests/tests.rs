@@ -29,6 +29,7 @@ mod ipm;
 mod layers;
 mod limits;
 mod limits_oracle;
+mod outputs_doc;
 mod lqr_oracle;
 mod properties;
 mod recovery;
