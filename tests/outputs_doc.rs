@@ -69,11 +69,23 @@ fn every_json_key_is_documented_in_outputs_md() {
     let mut docs: Vec<(String, Value)> = Vec::new();
     let runs: Vec<Vec<String>> = vec![
         vec!["design", "--alpha", "0.018", "--out", "d"],
-        vec!["design", "--alpha", "0.018", "--u-max", "10", "--lambda", "min", "--out", "dmin"],
+        vec![
+            "design", "--alpha", "0.018", "--u-max", "10", "--lambda", "min", "--out", "dmin",
+        ],
         vec!["design", "--alpha", "0.018", "--x-max", "10", "--out", "dx"],
         vec!["certify", "--gain", "d/gain.csv", "--alpha", "0.018", "--out", "c"],
-        vec!["lqr", "--lqr", "Q=I,R=1", "--lqr", "Q=diag(1,2,3,4),R=0.5,N=0", "--out", "l"],
-        vec!["compare", "--alpha", "0.018", "--u-max", "10", "--noise", "--out", "cmp"],
+        vec![
+            "lqr",
+            "--lqr",
+            "Q=I,R=1",
+            "--lqr",
+            "Q=diag(1,2,3,4),R=0.5,N=0",
+            "--out",
+            "l",
+        ],
+        vec![
+            "compare", "--alpha", "0.018", "--u-max", "10", "--noise", "--out", "cmp",
+        ],
         vec!["sweep", "--alpha", "0.01:0.03:3", "--u-max", "10", "--out", "s"],
         vec!["plant", "check"],
         vec!["plant", "check", continuous.to_str().unwrap()],
@@ -103,6 +115,10 @@ fn every_json_key_is_documented_in_outputs_md() {
     assert!(
         missing.is_empty(),
         "JSON keys not documented in docs/outputs.md (as `key`):\n{}",
-        missing.iter().map(|(k, at)| format!("  {k}  (first at {at})")).collect::<Vec<_>>().join("\n")
+        missing
+            .iter()
+            .map(|(k, at)| format!("  {k}  (first at {at})"))
+            .collect::<Vec<_>>()
+            .join("\n")
     );
 }
