@@ -771,110 +771,44 @@ mod tests {
         (x - y).norm() / y.norm()
     }
 
-    /// Reference P (scipy.linalg.solve_discrete_are 1.17) and K = −(R + BᵀPB)⁻¹BᵀPA
-    /// (the negative of python-control's dlqr gain), for the paper's three weights.
-    fn scipy_reference(case: usize) -> (f64, f64, [f64; 16], [f64; 4]) {
-        match case {
-            0 => (
-                0.001,
-                100.0,
-                [
-                    6.30955881363452,
-                    -37.64422210793571,
-                    2.785745350278894,
-                    -3.4522619973281863,
-                    -37.64422210793571,
-                    90967.2023219528,
-                    -3307.82991189802,
-                    6429.917609477581,
-                    2.785745350278894,
-                    -3307.82991189802,
-                    120.61318345633215,
-                    -233.9942154588395,
-                    -3.4522619973281863,
-                    6429.917609477581,
-                    -233.9942154588395,
-                    454.5975105145757,
-                ],
-                [
-                    0.0027730900038688733,
-                    -14.490291333680004,
-                    0.5261545536772968,
-                    -1.0238228415737012,
-                ],
-            ),
-            1 => (
-                1.0,
-                1.0,
-                [
-                    126.17387819268687,
-                    -379.68801296565084,
-                    30.433830672239225,
-                    -32.9375474976842,
-                    -379.68801296565084,
-                    7835.942130044604,
-                    -522.9123806161558,
-                    614.6716086969368,
-                    30.433830672239225,
-                    -522.9123806161558,
-                    39.980171356723936,
-                    -43.92769466273627,
-                    -32.9375474976842,
-                    614.6716086969368,
-                    -43.92769466273627,
-                    52.43290941095987,
-                ],
-                [
-                    0.6752912503021047,
-                    -29.78409545049243,
-                    1.3631642493426053,
-                    -2.5105655111316127,
-                ],
-            ),
-            _ => (
-                5000.0,
-                0.001,
-                [
-                    613863.7084962123,
-                    -1682782.073415534,
-                    138668.31778178265,
-                    -143975.3463353641,
-                    -1682782.073415534,
-                    30617290.707693882,
-                    -2219802.3871846627,
-                    2362623.0115452074,
-                    138668.31778178265,
-                    -2219802.3871846627,
-                    180431.5924482956,
-                    -185710.90459611075,
-                    -143975.3463353641,
-                    2362623.0115452074,
-                    -185710.90459611075,
-                    201669.0798790735,
-                ],
-                [
-                    1.3612760403666697,
-                    -50.24568381515869,
-                    2.3968027286429576,
-                    -4.4833035889409905,
-                ],
-            ),
-        }
+    /// A matrix of tests/fixtures/dare.json (an array of rows).
+    fn fixture_matrix(v: &serde_json::Value) -> DMatrix<f64> {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+        DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    }
+
+    /// The fixture case `name` of tests/fixtures/dare.json (SciPy's solve_discrete_are, made
+    /// by tools/make_fixtures.py): (A, B, weights, P, K) with K = −(R + BᵀPB)⁻¹BᵀPA, the
+    /// negative of python-control's dlqr gain.
+    fn scipy_case(name: &str) -> (DMatrix<f64>, DMatrix<f64>, LqrWeights, DMatrix<f64>, DMatrix<f64>) {
+        let all: serde_json::Value = serde_json::from_str(include_str!("../../tests/fixtures/dare.json")).unwrap();
+        let c = all["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name)
+            .unwrap();
+        let m = |k: &str| fixture_matrix(&c[k]);
+        (m("A"), m("B"), LqrWeights::new(m("Q"), m("R")), m("P"), m("K"))
     }
 
     #[test]
     fn paper_weights_doubling_meets_targets() {
-        let (a, b) = paper_plant();
-        for case in 0..3 {
-            let (q, r, p_ref, k_ref) = scipy_reference(case);
-            let w = weights(q, r);
+        let (paper_a, paper_b) = paper_plant();
+        for (case, name) in ["qube_q0.001_r100", "qube_q1_r1", "qube_q5000_r0.001"]
+            .into_iter()
+            .enumerate()
+        {
+            let (a, b, w, p_ref, k_ref) = scipy_case(name);
+            assert!(
+                a == paper_a && b == paper_b,
+                "{name}: the fixture's plant is the paper's"
+            );
             let sol = dare(&a, &b, &w, Method::Doubling, &DareOptions::default()).unwrap();
             let res = residual_explicit(&a, &b, &w, &sol.p);
-            assert!(res <= 1e-12, "Q={q}I R={r}: residual {res:e}");
+            assert!(res <= 1e-12, "{name}: residual {res:e}");
             assert!(sol.residual <= 1e-12, "reported residual {:e}", sol.residual);
             // scipy's own relative residual is ~1e-13 on case 0, so compare at 1e-9.
-            let p_ref = DMatrix::from_row_slice(4, 4, &p_ref);
-            let k_ref = DMatrix::from_row_slice(1, 4, &k_ref);
             assert!(rel(&sol.p, &p_ref) <= 1e-9, "P differs by {:e}", rel(&sol.p, &p_ref));
             assert!(rel(&sol.k, &k_ref) <= 1e-9, "K differs by {:e}", rel(&sol.k, &k_ref));
             // K = −(R + BᵀPB)⁻¹BᵀPA, recomputed with an explicit inverse.
