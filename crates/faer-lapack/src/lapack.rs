@@ -8,6 +8,8 @@
 
 use std::ffi::c_char;
 
+use crate::small;
+
 use faer::diag::DiagMut;
 use faer::dyn_stack::StackReq;
 use faer::linalg::cholesky::llt::factor as llt;
@@ -537,29 +539,38 @@ pub unsafe fn syevr<T: Scalar>(
                 }
 
                 let lwork = lwork.max(0) as usize;
-                let res = with_scratch(work, lwork, req, |stack| {
-                    let wd = diag_mut(w, n);
-                    if !wantz {
-                        return evd::self_adjoint_evd(tri.rb(), wd, None, par, stack, Default::default())
-                            .map(|_| (0usize, n));
-                    }
-                    let zfull = mat_mut(z, n, n, ldz as usize);
-                    let (first, count) = if alleig {
-                        evd::self_adjoint_evd(tri.rb(), wd, Some(zfull), par, stack, Default::default())?;
-                        (0, n)
-                    } else {
-                        let (mut ztmp, stack) = temp_mat_zeroed::<T, _, _>(n, n, stack);
-                        let mut ztmp = ztmp.as_mat_mut();
-                        evd::self_adjoint_evd(tri.rb(), wd, Some(ztmp.rb_mut()), par, stack, Default::default())?;
-                        let wv = core::slice::from_raw_parts_mut(w, n);
-                        sort_ascending(wv, Some(ztmp.rb_mut()));
-                        let (first, count) = select(wv, indeig, ilv, iuv, vlv * sigma, vuv * sigma);
-                        let mut zout = mat_mut(z, n, count, ldz as usize);
-                        zout.copy_from(ztmp.rb().subcols(first, count));
-                        (first, count)
-                    };
-                    Ok((first, count))
-                });
+                // eigenvalues only of a small finite matrix: the unblocked scalar kernel
+                let small = !wantz
+                    && n <= small::SMALL_EIG
+                    && anrm.is_finite()
+                    && small::sym_eigenvalues(tri.rb(), core::slice::from_raw_parts_mut(w, n));
+                let res = if small {
+                    Ok((0, n))
+                } else {
+                    with_scratch(work, lwork, req, |stack| {
+                        let wd = diag_mut(w, n);
+                        if !wantz {
+                            return evd::self_adjoint_evd(tri.rb(), wd, None, par, stack, Default::default())
+                                .map(|_| (0usize, n));
+                        }
+                        let zfull = mat_mut(z, n, n, ldz as usize);
+                        let (first, count) = if alleig {
+                            evd::self_adjoint_evd(tri.rb(), wd, Some(zfull), par, stack, Default::default())?;
+                            (0, n)
+                        } else {
+                            let (mut ztmp, stack) = temp_mat_zeroed::<T, _, _>(n, n, stack);
+                            let mut ztmp = ztmp.as_mat_mut();
+                            evd::self_adjoint_evd(tri.rb(), wd, Some(ztmp.rb_mut()), par, stack, Default::default())?;
+                            let wv = core::slice::from_raw_parts_mut(w, n);
+                            sort_ascending(wv, Some(ztmp.rb_mut()));
+                            let (first, count) = select(wv, indeig, ilv, iuv, vlv * sigma, vuv * sigma);
+                            let mut zout = mat_mut(z, n, count, ldz as usize);
+                            zout.copy_from(ztmp.rb().subcols(first, count));
+                            (first, count)
+                        };
+                        Ok((first, count))
+                    })
+                };
                 let (first, count) = match res {
                     Ok(v) => v,
                     Err(_) => {

@@ -45,6 +45,7 @@
 
 pub mod blas;
 pub mod lapack;
+pub mod small;
 pub mod util;
 
 pub use util::{take_last_error, INTERNAL_ERROR};

@@ -382,6 +382,47 @@ fn syevr_all_eigenpairs_random_and_degenerate() {
     }
 }
 
+/// Eigenvalues only at every order the small-matrix kernel serves (n ≤ 32, and 33 on faer's
+/// path), on random, graded (entries 10^±6 apart) and wide-spectrum matrices: within
+/// 1e-13·n·max|a_ij| of a Jacobi reference, identical for both triangles.
+#[test]
+fn syevr_eigenvalues_only_small_orders() {
+    let mut rng = Rng::new(31);
+    for be in backends() {
+        for n in 1..=33usize {
+            let r = Mat::random_sym(&mut rng, n, 1);
+            let graded = Mat::from_fn(n, n, 0, |i, j| {
+                r.get(i, j) * 10f64.powf(6.0 * (i as f64 / n as f64)) * 10f64.powf(6.0 * (j as f64 / n as f64))
+            });
+            let spectrum: Vec<f64> = (0..n)
+                .map(|k| (-1f64).powi(k as i32) * 10f64.powi(k as i32 % 9 - 4))
+                .collect();
+            let wide = sym_with_spectrum(&mut rng, &spectrum, 0);
+            for (what, a0) in [("random", &r), ("graded", &graded), ("wide spectrum", &wide)] {
+                let plain = Mat::from_fn(n, n, 0, |i, j| a0.get(i, j));
+                let reference = jacobi_eigenvalues(&plain);
+                let scale = plain.max_abs();
+                let mut by_triangle = Vec::new();
+                for &uplo in &[b'U', b'L'] {
+                    let mut a = plain.clone();
+                    a.fill_strict(uplo == b'L', f64::NAN);
+                    let (m, w, _, info) = be.dsyevr(b'N', b'A', uplo, &mut a, 0.0, 0.0, 0, 0, 0);
+                    let tag = format!("{} syevr N {what} n={n} {}", be.name, uplo as char);
+                    assert_eq!((info, m as usize), (0, n), "{tag}");
+                    assert!(w.windows(2).all(|p| p[0] <= p[1]), "{tag}: not ascending");
+                    let err = max_vec_diff(&w, &reference);
+                    assert!(err <= 1e-13 * n as f64 * scale, "{tag}: error {:e} of {scale:e}", err);
+                    by_triangle.push(w);
+                }
+                assert!(
+                    max_vec_diff(&by_triangle[0], &by_triangle[1]) <= 1e-13 * n as f64 * scale,
+                    "{what} n={n}: the triangles disagree"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn syevr_value_and_index_ranges() {
     let mut rng = Rng::new(31);
