@@ -844,8 +844,10 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     for name in errors::NAMES {
         m.add(name, errors::class(py, name)?)?;
     }
-    // The public names (maturin's package __init__ re-exports exactly these).
+    // The public names (maturin's package __init__ re-exports exactly these, with a star
+    // import that skips every other underscore name, hence `__version__` here).
     let public = [
+        "__version__",
         "design",
         "certify",
         "min_lambda",

@@ -41,3 +41,11 @@ def test_the_example_block_runs(tmp_path):
     assert len(code.strip().splitlines()) == 5
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path).stdout
     assert out.strip().endswith("True"), out
+
+
+def test_the_package_has_the_crate_version():
+    import ngdctl
+
+    cargo = (ROOT / "crates" / "ngdctl-py" / "Cargo.toml").read_text()
+    version = re.search(r'^version = "([^"]+)"', cargo, re.M).group(1)
+    assert ngdctl.__version__ == version
