@@ -130,10 +130,10 @@ fn c_lqr_gain_with_real_poles_certifies_when_sqrt_lambda_covers_rho() {
 }
 
 /// Fastest contraction (docs/theory.md (d), numbers quoted there to their printed
-/// precision): Clarabel alone (the fallback off) stops at λ = 0.51, 0.48, 0.47 for
+/// precision): Clarabel alone (the fallback off) stops at λ = 0.52, 0.55, 0.48 for
 /// α = 0.01, 0.018, 0.025, a λ that differs between α values although the feasible set does
-/// not; with the solver-free pole-placement fallback the bisection reaches 0.0039, 0.0045,
-/// 0.0059. Every result is certified with its bracket within tolerance. A pole-placement
+/// not; with the solver-free pole-placement fallback the bisection reaches 0.0040, 0.0031,
+/// 0.0038. Every result is certified with its bracket within tolerance. A pole-placement
 /// gain with ρ² = 0.25 certifies independently.
 #[test]
 fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
@@ -145,9 +145,9 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
         ..Default::default()
     };
     for (alpha, solver_alone, with_fallback) in [
-        (0.01, "0.51", "0.0039"),
-        (0.018, "0.48", "0.0045"),
-        (0.025, "0.47", "0.0059"),
+        (0.01, "0.52", "0.0040"),
+        (0.018, "0.55", "0.0031"),
+        (0.025, "0.48", "0.0038"),
     ] {
         for (opts, want) in [(&alone, solver_alone), (&ngd::DesignOptions::default(), with_fallback)] {
             let a = ngd::min_lambda(&p, alpha, opts).unwrap();

@@ -734,6 +734,20 @@ unsafe fn svd_core<T: Scalar>(
     vv: Vecs,
 ) -> bool {
     let mn = m.min(n);
+    let both = |x: Vecs| matches!(x, Vecs::Thin | Vecs::Full);
+    if m == n && n <= small::SMALL_SVD && both(uv) && both(vv) {
+        // a small square matrix in the safe range: one-sided Jacobi on a stack copy
+        let ar = unsafe { mat_ref(a as *const T, n, n, lda) };
+        let anrm = max_abs(ar);
+        let smlnum = T::SAFMIN.sqrt() / T::PREC;
+        if anrm.is_finite() && anrm >= smlnum && anrm <= T::ONE / smlnum {
+            let sv = unsafe { core::slice::from_raw_parts_mut(s, n) };
+            let (um, vtm) = unsafe { (mat_mut(u, n, n, ldu), mat_mut(vt, n, n, ldvt)) };
+            if small::square_svd(ar, sv, um, vtm) {
+                return true;
+            }
+        }
+    }
     let (req, par) = svd_scratch::<T>(m, n, uv, vv);
     unsafe {
         with_scratch(work, lwork, req, |stack| {

@@ -5,9 +5,12 @@
 //! calls it for every PSD cone at every step-length computation, on blocks of order 2n for
 //! Theorem 1 (8 × 8 on the bundled plant), and it was 28 % of a whole design's time through
 //! faer's `self_adjoint_evd` (a `perf` profile of `ngd::design` on qube_servo2).
+//! [`square_svd`] serves `xGESDD` / `xGESVD` with both vector sets (`'S'` or `'A'`) of a
+//! square n × n matrix, n ≤ [`SMALL_SVD`]: Clarabel's NT scaling of each PSD cone takes the
+//! SVD of L_zᵀL_s at every iteration (10 % of the design after the eigenvalue kernel).
 
 use crate::util::Scalar;
-use faer::MatRef;
+use faer::{MatMut, MatRef};
 
 /// Largest order served by [`sym_eigenvalues`].
 pub const SMALL_EIG: usize = 32;
@@ -54,6 +57,7 @@ pub fn sym_eigenvalues<T: Scalar>(lower: MatRef<'_, T>, w: &mut [T]) -> bool {
 /// Householder reduction of the symmetric matrix in the lower triangle of `a[0..n][0..n]`
 /// to tridiagonal form: on return the diagonal of `a` is the tridiagonal's diagonal and
 /// `e[i]` (i ≥ 1) its subdiagonal entry (i, i−1); `e[0]` = 0.
+#[allow(clippy::needless_range_loop)] // EISPACK's index form, kept to be checked against it
 fn tridiagonalize<T: Scalar>(a: &mut [[T; SMALL_EIG]; SMALL_EIG], n: usize, e: &mut [T; SMALL_EIG]) {
     for i in (1..n).rev() {
         let l = i - 1;
@@ -165,6 +169,112 @@ fn tridiagonal_eigenvalues<T: Scalar>(d: &mut [T], e: &mut [T]) -> bool {
     true
 }
 
+/// Largest order served by [`square_svd`].
+pub const SMALL_SVD: usize = 32;
+
+/// Sweeps of [`square_svd`] before it gives up (quadratic convergence needs 5–10).
+const MAX_SWEEPS: usize = 40;
+
+/// SVD A = U·diag(s)·Vᵀ of the square matrix `a` (n ≤ [`SMALL_SVD`], finite entries within
+/// LAPACK's safe range, scaled by the caller), by one-sided Jacobi (Hestenes; the rotation of
+/// Demmel and Veselić, "Jacobi's method is more accurate than QR", 1992) on the columns of a
+/// stack copy: G ← A·V until every pair of columns of G is orthogonal to working precision
+/// (|g_pᵀg_q| ≤ n·ε‖g_p‖‖g_q‖), then s_j = ‖g_j‖, u_j = g_j/s_j, sorted descending. Backward
+/// stable, with U and V orthonormal to O(n·ε). Writes `s`, `u` (n × n) and `vt` = Vᵀ (n × n)
+/// and returns true; returns false, writing nothing, when the sweeps do not converge or some
+/// s_j ≤ n·ε·s_max (a numerically rank-deficient A, whose u_j a column norm cannot define:
+/// the caller's general SVD serves it).
+pub fn square_svd<T: Scalar>(a: MatRef<'_, T>, s: &mut [T], mut u: MatMut<'_, T>, mut vt: MatMut<'_, T>) -> bool {
+    let n = a.nrows();
+    debug_assert!(n <= SMALL_SVD && a.ncols() == n && s.len() >= n);
+    // column-major copies: g[j] is column j of G, v[j] column j of V
+    let mut g = [[T::ZERO; SMALL_SVD]; SMALL_SVD];
+    let mut v = [[T::ZERO; SMALL_SVD]; SMALL_SVD];
+    for j in 0..n {
+        for i in 0..n {
+            g[j][i] = a[(i, j)];
+        }
+        v[j][j] = T::ONE;
+    }
+    if !orthogonalize_columns(&mut g, &mut v, n) {
+        return false;
+    }
+    let mut norms = [T::ZERO; SMALL_SVD];
+    for j in 0..n {
+        norms[j] = g[j][..n].iter().fold(T::ZERO, |acc, &x| acc + x * x).sqrt();
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&x, &y| norms[y].partial_cmp(&norms[x]).unwrap_or(core::cmp::Ordering::Equal));
+    let smax = if n > 0 { norms[order[0]] } else { T::ZERO };
+    let floor = T::PREC * count::<T>(n) * smax;
+    if n > 0 && !(norms[order[n - 1]] > floor && norms[order[n - 1]] > T::ZERO) {
+        return false;
+    }
+    for (k, &j) in order.iter().enumerate() {
+        s[k] = norms[j];
+        for i in 0..n {
+            u[(i, k)] = g[j][i] / norms[j];
+            vt[(k, i)] = v[j][i];
+        }
+    }
+    true
+}
+
+/// n as a scalar (n ≤ 32).
+fn count<T: Scalar>(n: usize) -> T {
+    (0..n).fold(T::ZERO, |acc, _| acc + T::ONE)
+}
+
+/// Rotates pairs of columns of `g` (and the same pairs of `v`) until all are mutually
+/// orthogonal to n·ε (|g_pᵀg_q| ≤ n·ε‖g_p‖‖g_q‖); false after [`MAX_SWEEPS`] sweeps.
+#[allow(clippy::needless_range_loop)] // two columns of one array, indexed together
+fn orthogonalize_columns<T: Scalar>(
+    g: &mut [[T; SMALL_SVD]; SMALL_SVD],
+    v: &mut [[T; SMALL_SVD]; SMALL_SVD],
+    n: usize,
+) -> bool {
+    let tol = T::PREC * count::<T>(n);
+    for _ in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                let (mut alpha, mut beta, mut gamma) = (T::ZERO, T::ZERO, T::ZERO);
+                for i in 0..n {
+                    alpha += g[p][i] * g[p][i];
+                    beta += g[q][i] * g[q][i];
+                    gamma += g[p][i] * g[q][i];
+                }
+                if gamma.abs() <= tol * alpha.sqrt() * beta.sqrt() {
+                    continue;
+                }
+                rotated = true;
+                // tan θ = t solves t² + 2ζt − 1 = 0, the smaller root
+                let zeta = (beta - alpha) / (gamma + gamma);
+                let t = T::ONE / (zeta.abs() + hypot(T::ONE, zeta));
+                let t = if zeta >= T::ZERO { t } else { -t };
+                let c = T::ONE / (T::ONE + t * t).sqrt();
+                let sn = c * t;
+                rotate(g, p, q, c, sn, n);
+                rotate(v, p, q, c, sn, n);
+            }
+        }
+        if !rotated {
+            return true;
+        }
+    }
+    false
+}
+
+/// Columns p and q of `x` ← (c·x_p − s·x_q, s·x_p + c·x_q).
+#[allow(clippy::needless_range_loop)] // two columns of one array, indexed together
+fn rotate<T: Scalar>(x: &mut [[T; SMALL_SVD]; SMALL_SVD], p: usize, q: usize, c: T, s: T, n: usize) {
+    for i in 0..n {
+        let (xp, xq) = (x[p][i], x[q][i]);
+        x[p][i] = c * xp - s * xq;
+        x[q][i] = s * xp + c * xq;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,6 +312,37 @@ mod tests {
             let exact = 2.0 - 2.0 * ((k + 1) as f64 * std::f64::consts::PI / (n + 1) as f64).cos();
             assert!((x - exact).abs() < 1e-14, "k = {k}: {x} vs {exact}");
         }
+    }
+
+    /// The kernel itself (the LAPACK entry points fall back to faer when it declines, which
+    /// would hide a failure): it serves a well-conditioned matrix with an exact SVD and
+    /// declines a singular one.
+    #[test]
+    fn square_svd_serves_full_rank_and_declines_singular() {
+        let n = 8;
+        let a = faer::Mat::from_fn(n, n, |i, j| {
+            1.0 / (1.0 + i as f64 + j as f64) + if i == j { 2.0 } else { 0.0 }
+        });
+        let (mut s, mut u, mut vt) = (
+            vec![0.0; n],
+            faer::Mat::<f64>::zeros(n, n),
+            faer::Mat::<f64>::zeros(n, n),
+        );
+        assert!(square_svd(a.as_ref(), &mut s, u.as_mut(), vt.as_mut()));
+        assert!(s.windows(2).all(|w| w[0] >= w[1]) && s[n - 1] > 0.0, "{s:?}");
+        let rebuilt = &u * faer::Mat::from_fn(n, n, |i, j| if i == j { s[i] } else { 0.0 }) * &vt;
+        let identity = faer::Mat::<f64>::identity(n, n);
+        let err = |x: faer::Mat<f64>| {
+            (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| x[(i, j)].abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(err(&rebuilt - &a) < 1e-14, "reconstruction");
+        assert!(err(u.transpose() * &u - &identity) < 1e-14, "U orthonormal");
+        assert!(err(&vt * vt.transpose() - &identity) < 1e-14, "V orthonormal");
+        let singular = faer::Mat::from_fn(n, n, |i, j| (i + 1) as f64 * (j + 1) as f64);
+        assert!(!square_svd(singular.as_ref(), &mut s, u.as_mut(), vt.as_mut()));
     }
 
     #[test]

@@ -752,6 +752,54 @@ fn gesdd_all_jobs() {
     }
 }
 
+/// Square SVDs at every order the one-sided Jacobi kernel serves (n ≤ 32, and 33 on faer's
+/// path), both vector sets: random, graded (columns 10^±5 apart), condition 1e10, and rank
+/// deficient (the kernel declines it, faer's path answers). Singular values within
+/// 1e-13·n·max|a_ij| of a Jacobi reference, U Σ Vᵀ = A and orthonormal U, V to 1e-13·n.
+#[test]
+fn gesdd_gesvd_small_square_orders() {
+    let mut rng = Rng::new(41);
+    for be in backends() {
+        for n in 1..=33usize {
+            let r = Mat::random(&mut rng, n, n, 0);
+            let graded = Mat::from_fn(n, n, 0, |i, j| {
+                r.get(i, j) * 10f64.powf(10.0 * (j as f64 / n as f64) - 5.0)
+            });
+            let sv: Vec<f64> = (0..n)
+                .map(|k| 10f64.powf(-10.0 * k as f64 / (n as f64 - 1.0).max(1.0)))
+                .collect();
+            let conditioned = mat_with_singular_values(&mut rng, n, n, &sv, 0);
+            let deficient: Vec<f64> = (0..n).map(|k| if k + 1 < n { 1.0 + k as f64 } else { 0.0 }).collect();
+            let deficient = mat_with_singular_values(&mut rng, n, n, &deficient, 0);
+            for (what, a0) in [
+                ("random", &r),
+                ("graded", &graded),
+                ("cond 1e10", &conditioned),
+                ("rank n-1", &deficient),
+            ] {
+                let reference = jacobi_singular_values(a0);
+                let scale = a0.max_abs();
+                let tol = 1e-13 * n as f64;
+                for (job, routine) in [(b'S', "gesdd"), (b'A', "gesdd"), (b'S', "gesvd"), (b'A', "gesvd")] {
+                    let tag = format!("{} {routine} {job} {what} n={n}", be.name, job = job as char);
+                    let mut a = a0.clone();
+                    let (s, u, vt, info) = if routine == "gesdd" {
+                        be.dgesdd(job, &mut a, 0)
+                    } else {
+                        be.dgesvd(job, job, &mut a, 0)
+                    };
+                    assert_eq!(info, 0, "{tag}");
+                    assert!(
+                        max_vec_diff(&s, &reference) <= tol * scale,
+                        "{tag}: {s:?} vs {reference:?}"
+                    );
+                    check_svd(a0, &s, &u, &vt, tol, &tag);
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn gesvd_all_job_combinations() {
     let mut rng = Rng::new(41);
