@@ -1,6 +1,7 @@
 //! `ngdctl certify`: is a given gain (from any controller) representable in the NGD form of
 //! Theorem 1 at this α and λ? Exit 0 with the certificate, or 9 with the reason.
 
+use super::options::{self, Output};
 use super::outputs::{self, ControllerResult};
 use super::Common;
 use crate::error::{Error, Result};
@@ -101,33 +102,64 @@ pub fn read_gain(path: &Path, plant: &Plant) -> Result<DMatrix<f64>> {
     Ok(DMatrix::from_fn(m, n, |i, j| rows[i][j]))
 }
 
-pub fn run(args: CertifyArgs) -> Result<()> {
-    let params = NgdParams::new(args.alpha, args.lambda)?;
-    let plant = args.common.load_plant_with(&args.limits)?;
-    let mut k = read_gain(&args.gain, &plant)?;
-    if args.gain_sign == GainSign::Minus {
-        k = -k;
+/// `certify`'s arguments, checked: the plant with its limits, the gain read from its file
+/// in the u = K x convention, (α, λ), the solver options and the output settings.
+struct CertifyRun {
+    plant: Plant,
+    /// The gain file as given (named in the report and summary.json).
+    gain_file: PathBuf,
+    /// The file's gain, negated for `--gain-sign minus`.
+    k: DMatrix<f64>,
+    params: NgdParams,
+    opts: ngd::DesignOptions,
+    output: Output,
+}
+
+impl CertifyRun {
+    /// Checks α and λ, loads the plant, then reads the gain against the plant's m and n.
+    fn from_args(args: CertifyArgs) -> Result<Self> {
+        let params = NgdParams::new(args.alpha, args.lambda)?;
+        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let mut k = read_gain(&args.gain, &plant)?;
+        if args.gain_sign == GainSign::Minus {
+            k = -k;
+        }
+        let opts = options::design_options(args.solver, None, false, output.progress);
+        Ok(CertifyRun {
+            plant,
+            gain_file: args.gain,
+            k,
+            params,
+            opts,
+            output,
+        })
     }
-    let opts = ngd::DesignOptions {
-        solver: args.solver.into(),
-        progress: super::ngd_results::shows_progress(&args.common),
-        ..Default::default()
-    };
+}
+
+pub fn run(args: CertifyArgs) -> Result<()> {
+    let CertifyRun {
+        plant,
+        gain_file,
+        k,
+        params,
+        opts,
+        output,
+    } = CertifyRun::from_args(args)?;
     let d = ngd::certify_gain(&plant, &k, params, &opts)?;
     let mut result: ControllerResult = super::ngd_results::controller_result(&plant, &d);
     result.command = "certify";
     if let ControllerReport::Ngd(r) = &mut result.summary {
         r.status = "ngd-representable";
-        r.gain_file = Some(args.gain.display().to_string());
+        r.gain_file = Some(gain_file.display().to_string());
     }
     let mut dir = PathBuf::from("out").join(&plant.name);
     dir.push(format!("certify-alpha-{}", crate::format::shortest(params.alpha)));
-    let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
-    let (dir, summary) = outputs::write(&result, &tr, &args.common, dir)?;
-    outputs::print(&args.common, &summary, || {
+    let tr = crate::sim::from_x0(&plant, &d.k, output.steps);
+    let (dir, summary) = outputs::write(&result, &tr, &output, dir)?;
+    outputs::print(&output, &summary, || {
         format!(
             "gain {} IS representable in the NGD form of Theorem 1 at alpha = {}, lambda = {}\n{}",
-            args.gain.display(),
+            gain_file.display(),
             params.alpha,
             params.lambda,
             super::ngd_results::text(&plant, &d, &dir)

@@ -5,6 +5,7 @@
 
 use super::lqr_results::{self as lqr, LqrController, RiccatiArg};
 use super::ngd_results as design;
+use super::options::{self, Output};
 use super::outputs;
 use super::Common;
 use crate::error::{Error, Result};
@@ -18,7 +19,7 @@ use crate::report::{
     CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, TrajectoryReport, WeightsReport,
     NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
 };
-use crate::riccati::LqrWeights;
+use crate::riccati::{LqrWeights, Method};
 use crate::sim::{self, Trajectory};
 use crate::weights::{self, WeightSpec};
 use clap::Args;
@@ -149,84 +150,123 @@ fn alphas(given: &[f64], lambda: f64) -> Result<Vec<NgdParams>> {
     Ok(out)
 }
 
-pub fn run(args: CompareArgs) -> Result<()> {
-    // Arguments first, then the plant, then every computation, then the files.
-    let params = alphas(&args.alpha, args.lambda)?;
-    let raw: Vec<String> = if args.lqr.is_empty() {
-        PAPER_LQR.iter().map(|s| s.to_string()).collect()
-    } else {
-        args.lqr.clone()
-    };
-    let specs = lqr::parse_specs(&raw)?;
-    let cost_spec = weights::parse_weight_spec(&args.cost).map_err(cost_error)?;
-    if args.noise && !(1..=MAX_RUNS).contains(&args.runs) {
-        return Err(Error::Usage(format!(
-            "--runs: must be between 1 and {MAX_RUNS}, got {}",
-            args.runs
-        )));
-    }
-    if args.noise && args.common.steps == 0 {
-        return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
-    }
-    let plant = args.common.load_plant_with(&args.limits)?;
-    let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
-    let noise = args.noise.then_some(NoiseOptions {
-        seed: args.seed,
-        runs: args.runs,
-        steps: args.common.steps,
-    });
+/// `compare`'s arguments, checked: the NGD parameters and LQR specs (both de-duplicated),
+/// the cost weights resolved for the plant, the noise runs, the solver options and the
+/// output settings.
+struct CompareRun {
+    plant: Plant,
+    /// One (α, λ) per NGD controller.
+    params: Vec<NgdParams>,
+    /// λ of every NGD design.
+    lambda: f64,
+    /// One spec per LQR controller.
+    specs: Vec<WeightSpec>,
+    method: Method,
+    /// `--cost` as given and as resolved for the plant.
+    cost_spec: WeightSpec,
+    cost: LqrWeights,
+    /// `--noise`: the noise runs (None without it).
+    noise: Option<NoiseOptions>,
+    opts: ngd::DesignOptions,
+    output: Output,
+}
 
-    // LQR first (fast, and where weight errors show up), then the SDPs; rows list NGD first.
-    let method = args.riccati.method();
-    let lqrs = specs
+impl CompareRun {
+    /// Arguments first, then the plant, then what depends on the plant (the cost weights).
+    fn from_args(args: CompareArgs) -> Result<Self> {
+        let params = alphas(&args.alpha, args.lambda)?;
+        let raw: Vec<String> = if args.lqr.is_empty() {
+            PAPER_LQR.iter().map(|s| s.to_string()).collect()
+        } else {
+            args.lqr.clone()
+        };
+        let specs = lqr::parse_specs(&raw)?;
+        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(cost_error)?;
+        if args.noise && !(1..=MAX_RUNS).contains(&args.runs) {
+            return Err(Error::Usage(format!(
+                "--runs: must be between 1 and {MAX_RUNS}, got {}",
+                args.runs
+            )));
+        }
+        if args.noise && args.common.steps == 0 {
+            return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
+        }
+        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
+        let noise = args.noise.then_some(NoiseOptions {
+            seed: args.seed,
+            runs: args.runs,
+            steps: output.steps,
+        });
+        let opts = options::design_options(args.solver, None, false, output.progress);
+        Ok(CompareRun {
+            plant,
+            params,
+            lambda: args.lambda,
+            specs,
+            method: args.riccati.method(),
+            cost_spec,
+            cost,
+            noise,
+            opts,
+            output,
+        })
+    }
+}
+
+pub fn run(args: CompareArgs) -> Result<()> {
+    let run = CompareRun::from_args(args)?;
+    let entries = controllers(&run)?;
+    let root = run
+        .output
+        .dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&run.plant.name).join("compare"));
+    let (sets, summary) = file_sets(&run, &entries, &root);
+    outputs::commit(
+        &run.output,
+        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
+    )?;
+    outputs::print(&run.output, &summary, || text(&run, &entries, &root))?;
+    Ok(())
+}
+
+/// Every controller, designed, simulated and measured. LQR first (fast, and where weight
+/// errors show up), then the SDPs; the rows list NGD first.
+fn controllers(run: &CompareRun) -> Result<Vec<Entry>> {
+    let plant = &run.plant;
+    let lqrs = run
+        .specs
         .iter()
-        .map(|s| lqr::solve(&plant, s, method))
+        .map(|s| lqr::solve(plant, s, run.method))
         .collect::<Result<Vec<_>>>()?;
     let mut entries = Vec::new();
-    let opts = ngd::DesignOptions {
-        solver: args.solver.into(),
-        progress: super::ngd_results::shows_progress(&args.common),
-        ..Default::default()
-    };
-    for p in &params {
-        let d = ngd::design(&plant, *p, &opts)?;
-        let label = leaf(&design::default_dir(&plant, *p));
-        entries.push(entry(
-            &plant,
-            label,
-            Controller::Ngd(Box::new(d)),
-            &cost,
-            noise,
-            args.common.steps,
-        )?);
+    for p in &run.params {
+        let d = ngd::design(plant, *p, &run.opts)?;
+        let label = leaf(&design::default_dir(plant, *p));
+        entries.push(entry(run, label, Controller::Ngd(Box::new(d)))?);
     }
     for c in lqrs {
-        entries.push(entry(
-            &plant,
-            lqr::folder_name(&c.spec),
-            Controller::Lqr(Box::new(c)),
-            &cost,
-            noise,
-            args.common.steps,
-        )?);
+        entries.push(entry(run, lqr::folder_name(&c.spec), Controller::Lqr(Box::new(c)))?);
     }
+    Ok(entries)
+}
 
-    let root = args
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&plant.name).join("compare"));
+/// One folder per controller and the compare folder (metrics.csv, trajectories.csv, the
+/// figures and summary.json, which is returned too).
+fn file_sets(run: &CompareRun, entries: &[Entry], root: &Path) -> (Vec<(PathBuf, FileSet)>, Value) {
+    let plant = &run.plant;
     let mut sets: Vec<(PathBuf, FileSet)> = Vec::new();
-    for e in &entries {
+    for e in entries {
         let mut result = match &e.controller {
-            Controller::Ngd(d) => design::controller_result(&plant, d),
-            Controller::Lqr(c) => lqr::controller_result(&plant, c),
+            Controller::Ngd(d) => design::controller_result(plant, d),
+            Controller::Lqr(c) => lqr::controller_result(plant, c),
         };
         result.command = "compare";
-        let (fs, _) = outputs::files(&result, &e.trajectory, &args.common);
+        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output);
         sets.push((root.join(&e.label), fs));
     }
-    let (header, rows) = metrics_table(&plant, &entries);
+    let (header, rows) = metrics_table(plant, entries);
     let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let labelled: Vec<(String, &Trajectory)> = entries.iter().map(|e| (e.label.clone(), &e.trajectory)).collect();
     let mut top = FileSet::new();
@@ -235,32 +275,24 @@ pub fn run(args: CompareArgs) -> Result<()> {
         "trajectories.csv",
         csv::trajectories(&plant.states, &plant.inputs, &labelled),
     );
-    if args.common.plot {
-        add_figures(&mut top, &plant, &entries, args.noise, &args.common);
+    if run.output.plot {
+        add_figures(&mut top, plant, entries, run.noise.is_some(), &run.output);
     }
-    let mut summary = summary_json(&plant, &args, &cost_spec, &cost, &entries);
+    let mut summary = summary_json(run, entries);
     top.add_marker(&mut summary);
-    sets.push((root.clone(), top));
-
-    outputs::commit(
-        &args.common,
-        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
-    )?;
-    outputs::print(&args.common, &summary, || {
-        text(&plant, &args, &cost_spec, &entries, &root)
-    })?;
-    Ok(())
+    sets.push((root.to_path_buf(), top));
+    (sets, summary)
 }
 
 /// The paper's Figure 2/3 layout: NGD designs, LQR designs, and all of them, each a stack
 /// of state and input panels; with `--noise` every line gets a ±2σ band from the exactly
 /// propagated covariance Σ_k (Σ₀ = 0, tending to Σ∞).
-fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool, common: &super::Common) {
+fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool, output: &Output) {
     let meta = svg::PlantMeta::from(plant);
     let bands: Vec<Trajectory> = if noise {
         entries
             .iter()
-            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
+            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, output.steps, plant.sample_time))
             .collect()
     } else {
         Vec::new()
@@ -287,7 +319,7 @@ fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool,
         };
         top.add(
             name,
-            svg::trajectory_figure(&meta, &series, noise.then_some(band.as_slice()), common.plot_size),
+            svg::trajectory_figure(&meta, &series, noise.then_some(band.as_slice()), output.plot_size),
         );
     }
 }
@@ -299,14 +331,10 @@ fn leaf(p: &Path) -> String {
         .unwrap_or_default()
 }
 
-fn entry(
-    plant: &Plant,
-    label: String,
-    controller: Controller,
-    cost: &LqrWeights,
-    noise: Option<NoiseOptions>,
-    steps: usize,
-) -> Result<Entry> {
+/// A controller's trajectory from x0, its metrics under the cost weights, its use of the
+/// limits and, with `--noise`, its empirical covariance.
+fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entry> {
+    let (plant, cost, noise) = (&run.plant, &run.cost, run.noise);
     let (k, closed_loop, sigma_inf) = match &controller {
         Controller::Ngd(d) => (&d.k, &d.closed_loop, &d.stationary_covariance),
         Controller::Lqr(c) => (
@@ -315,7 +343,7 @@ fn entry(
             &c.design.stationary_covariance,
         ),
     };
-    let trajectory = sim::from_x0(plant, k, steps);
+    let trajectory = sim::from_x0(plant, k, run.output.steps);
     let metrics = metrics::evaluate(closed_loop, &trajectory, cost, sigma_inf)?;
     let limits = match plant.limits.is_active() {
         false => None,
@@ -440,13 +468,8 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
     (h, rows)
 }
 
-fn summary_json(
-    plant: &Plant,
-    args: &CompareArgs,
-    cost_spec: &WeightSpec,
-    cost: &LqrWeights,
-    entries: &[Entry],
-) -> Value {
+fn summary_json(run: &CompareRun, entries: &[Entry]) -> Value {
+    let plant = &run.plant;
     let controllers = entries
         .iter()
         .map(|e| {
@@ -503,11 +526,11 @@ fn summary_json(
         sign_convention: SIGN_CONVENTION,
         plant: PlantReport::new(plant),
         trajectory: TrajectoryReport {
-            steps: args.common.steps,
+            steps: run.output.steps,
             sample_time: plant.sample_time,
             x0: &plant.x0[0],
         },
-        cost: WeightsReport::new(cost_spec, cost),
+        cost: WeightsReport::new(&run.cost_spec, &run.cost),
         settling_fraction: metrics::SETTLING_FRACTION,
         noise,
         controllers,
@@ -524,8 +547,9 @@ fn unit(u: &str) -> String {
 }
 
 /// The metrics as a table with one column per controller.
-fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[Entry], root: &Path) -> String {
-    let horizon = args.common.steps as f64 * plant.sample_time;
+fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
+    let (plant, cost_spec) = (&run.plant, &run.cost_spec);
+    let horizon = run.output.steps as f64 * plant.sample_time;
     let mut rows: Vec<(String, Vec<String>)> = Vec::new();
     let col = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     rows.push((
@@ -589,9 +613,9 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
         plant.name,
         plant.origin,
         plant.x0[0].as_slice(),
-        args.common.steps,
+        run.output.steps,
         format::sig_trim(horizon),
-        args.lambda
+        run.lambda
     );
     if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {
         t += &format!(

@@ -1,10 +1,12 @@
 //! `ngdctl design`: synthesise, certify, simulate and write one NGD design.
 
 use super::ngd_results::{self as results, FormulationArg, SolverArg};
+use super::options::{self, Output};
 use super::outputs;
 use super::Common;
 use crate::error::Result;
 use crate::ngd::{self, NgdParams};
+use crate::plant::Plant;
 use crate::report::ControllerReport;
 use crate::report::MinLambdaReport;
 use clap::Args;
@@ -54,45 +56,80 @@ fn parse_lambda(s: &str) -> std::result::Result<Lambda, String> {
         .map_err(|_| format!("expected a number in (0, 1) or `min`, found {s:?}"))
 }
 
-pub fn run(args: DesignArgs) -> Result<()> {
-    let opts = ngd::DesignOptions {
-        verbose: args.verbose_solver,
-        formulation: args.formulation.into(),
-        solver: args.solver.into(),
-        progress: results::shows_progress(&args.common),
-        ..Default::default()
-    };
-    // The arguments are checked before the plant is read.
-    let params = NgdParams::new(
-        args.alpha,
-        match args.lambda {
+/// What `design` computes: a design at a given λ, or the smallest λ (`--lambda min`).
+#[derive(Debug, Clone, Copy)]
+enum Target {
+    /// One design at (α, λ).
+    At(NgdParams),
+    /// Bisection on λ at this α ([`ngd::min_lambda`]).
+    MinLambda { alpha: f64 },
+}
+
+/// `design`'s arguments, checked: the plant with its limits, what to solve and how, and
+/// where the results go.
+struct DesignRun {
+    plant: Plant,
+    target: Target,
+    opts: ngd::DesignOptions,
+    output: Output,
+}
+
+impl DesignRun {
+    /// Checks α and λ before the plant is read, then loads it.
+    fn from_args(args: DesignArgs) -> Result<Self> {
+        let lambda = match args.lambda {
             Lambda::Value(l) => l,
             Lambda::Min => ngd::DEFAULT_LAMBDA,
-        },
-    )?;
-    let plant = args.common.load_plant_with(&args.limits)?;
-    let (d, bisection) = match args.lambda {
-        Lambda::Value(_) => (ngd::design(&plant, params, &opts)?, None),
-        Lambda::Min => {
-            let m = ngd::min_lambda(&plant, args.alpha, &opts)?;
+        };
+        let params = NgdParams::new(args.alpha, lambda)?;
+        let target = match args.lambda {
+            Lambda::Value(_) => Target::At(params),
+            Lambda::Min => Target::MinLambda { alpha: params.alpha },
+        };
+        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let opts = options::design_options(
+            args.solver,
+            Some(args.formulation),
+            args.verbose_solver,
+            output.progress,
+        );
+        Ok(DesignRun {
+            plant,
+            target,
+            opts,
+            output,
+        })
+    }
+}
+
+pub fn run(args: DesignArgs) -> Result<()> {
+    let DesignRun {
+        plant,
+        target,
+        opts,
+        output,
+    } = DesignRun::from_args(args)?;
+    let (d, bisection) = match target {
+        Target::At(params) => (ngd::design(&plant, params, &opts)?, None),
+        Target::MinLambda { alpha } => {
+            let m = ngd::min_lambda(&plant, alpha, &opts)?;
             (m.design.clone(), Some(m))
         }
     };
-    let params = d.params;
     let mut result = results::controller_result(&plant, &d);
     let report = bisection.as_ref().map(|m| MinLambdaReport::new(&plant, m));
     if let ControllerReport::Ngd(r) = &mut result.summary {
         r.lambda_min_bisection = report.clone();
     }
-    let tr = crate::sim::from_x0(&plant, &d.k, args.common.steps);
-    let (dir, summary) = outputs::write(&result, &tr, &args.common, results::default_dir(&plant, params))?;
-    outputs::print(&args.common, &summary, || {
+    let tr = crate::sim::from_x0(&plant, &d.k, output.steps);
+    let (dir, summary) = outputs::write(&result, &tr, &output, results::default_dir(&plant, d.params))?;
+    outputs::print(&output, &summary, || {
         let mut s = results::text(&plant, &d, &dir);
         if let Some(r) = &report {
             s += &r.meaning;
             s.push('\n');
         }
-        if args.formulation == FormulationArg::Full && plant.n() >= results::REDUCED_HINT_N {
+        if opts.formulation == ngd::Formulation::Full && plant.n() >= results::REDUCED_HINT_N {
             // Measured in docs/benchmarks.md: 4–5× at n = 16–32, the same admissible gains.
             s += &format!("hint: --formulation reduced solves the same Theorem 1 feasible set about 4x faster at this size (it returns a different point of it; docs/solver.md). {}\n", ngd::sdp::REDUCED_ALPHA_NOTE);
         }

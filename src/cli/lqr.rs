@@ -4,9 +4,13 @@
 //! diagonal matrices.
 
 use super::lqr_results::{self as results, RiccatiArg};
+use super::options::{self, Output};
 use super::outputs;
 use super::Common;
 use crate::error::Result;
+use crate::plant::Plant;
+use crate::riccati::Method;
+use crate::weights::WeightSpec;
 use clap::Args;
 use serde_json::Value;
 
@@ -24,10 +28,35 @@ pub struct LqrArgs {
     pub riccati: RiccatiArg,
 }
 
+/// `lqr`'s arguments, checked: the weight specs (parsed before the plant is read), the plant,
+/// the DARE method and the output settings.
+struct LqrRun {
+    plant: Plant,
+    specs: Vec<WeightSpec>,
+    method: Method,
+    output: Output,
+}
+
+impl LqrRun {
+    fn from_args(args: LqrArgs) -> Result<Self> {
+        let specs = results::parse_specs(&args.lqr)?;
+        let (plant, output) = options::load(args.common, None)?;
+        Ok(LqrRun {
+            plant,
+            specs,
+            method: args.riccati.method(),
+            output,
+        })
+    }
+}
+
 pub fn run(args: LqrArgs) -> Result<()> {
-    let specs = results::parse_specs(&args.lqr)?;
-    let plant = args.common.load_plant()?;
-    let method = args.riccati.method();
+    let LqrRun {
+        plant,
+        specs,
+        method,
+        output,
+    } = LqrRun::from_args(args)?;
     // Everything is solved before anything is written.
     let controllers = specs
         .iter()
@@ -36,18 +65,18 @@ pub fn run(args: LqrArgs) -> Result<()> {
     let several = controllers.len() > 1;
     let mut staged = Vec::new();
     for c in &controllers {
-        let dir = match (&args.common.out, several) {
+        let dir = match (&output.dir, several) {
             (Some(out), false) => out.clone(),
             (Some(out), true) => out.join(results::folder_name(&c.spec)),
             (None, _) => results::default_dir(&plant, &c.spec),
         };
         let result = results::controller_result(&plant, c);
-        let tr = crate::sim::from_x0(&plant, &c.design.solution.k, args.common.steps);
-        let (fs, summary) = outputs::files(&result, &tr, &args.common);
+        let tr = crate::sim::from_x0(&plant, &c.design.solution.k, output.steps);
+        let (fs, summary) = outputs::files(&result, &tr, &output);
         staged.push((dir, fs, summary));
     }
     outputs::commit(
-        &args.common,
+        &output,
         &staged.iter().map(|(d, fs, _)| (d.clone(), fs)).collect::<Vec<_>>(),
     )?;
     let summaries: Vec<Value> = staged.iter().map(|(_, _, s)| s.clone()).collect();
@@ -56,7 +85,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
     } else {
         summaries[0].clone()
     };
-    outputs::print(&args.common, &doc, || {
+    outputs::print(&output, &doc, || {
         controllers
             .iter()
             .zip(&staged)

@@ -1,5 +1,5 @@
-//! The command line: clap definitions, turning arguments into library types, printing,
-//! and mapping errors to the documented exit codes ([`crate::Error::exit_code`]).
+//! The command line: clap definitions, turning arguments into validated options once
+//! ([`options`]), printing, and mapping errors to the documented exit codes ([`crate::Error::exit_code`]).
 
 mod certify;
 mod compare;
@@ -9,6 +9,7 @@ mod limit_args;
 mod lqr;
 mod lqr_results;
 mod ngd_results;
+mod options;
 mod outputs;
 mod plant;
 mod sweep;
@@ -125,29 +126,6 @@ pub struct Common {
 
 /// Largest accepted --steps (the trajectory is held in memory).
 pub const MAX_STEPS: usize = 10_000_000;
-
-impl Common {
-    fn load_plant(&self) -> Result<crate::plant::Plant> {
-        if self.steps > MAX_STEPS {
-            return Err(Error::Usage(format!(
-                "--steps: at most {MAX_STEPS}, got {}",
-                self.steps
-            )));
-        }
-        let plant = crate::plant::load(self.plant.as_deref())?;
-        for w in &plant.warnings {
-            eprintln!("ngdctl: warning: {}", crate::error::printable(&w.to_string()));
-        }
-        Ok(plant)
-    }
-
-    /// [`Common::load_plant`], then `--u-max` / `--x-max` over the file's limits.
-    fn load_plant_with(&self, limits: &limit_args::LimitArgs) -> Result<crate::plant::Plant> {
-        let mut plant = self.load_plant()?;
-        limits.apply(&mut plant)?;
-        Ok(plant)
-    }
-}
 
 /// Parses the arguments, runs the command and returns the process exit code.
 pub fn main() -> i32 {

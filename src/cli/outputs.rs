@@ -1,7 +1,8 @@
 //! The files every controller writes (gain, eigenvalues, P, Σ∞, trajectory, summary) and
 //! the stdout rendering shared by the commands.
 
-use super::{Common, Format};
+use super::options::Output;
+use super::Format;
 use crate::error::Result;
 use crate::export::{self, csv, json, svg, FileSet, Wait};
 use crate::plant::Plant;
@@ -35,7 +36,7 @@ pub struct ControllerResult<'a> {
 }
 
 /// Builds the file set of one controller; summary.json comes last and lists the files.
-pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet, Value) {
+pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet, Value) {
     let plant = r.plant;
     let mut fs = FileSet::new();
     fs.add("gain.csv", csv::matrix(&plant.states, r.k));
@@ -49,18 +50,18 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
         fs.add(*name, csv::matrix(columns, m));
     }
     fs.add("trajectory.csv", csv::trajectory(&plant.states, &plant.inputs, tr));
-    if common.plot {
+    if output.plot {
         let meta = svg::PlantMeta::from(plant);
         fs.add(
             "trajectory.svg",
-            svg::trajectory_figure(&meta, &[(r.label.as_str(), tr)], None, common.plot_size),
+            svg::trajectory_figure(&meta, &[(r.label.as_str(), tr)], None, output.plot_size),
         );
         fs.add(
             "eigenvalues.svg",
             svg::eigenvalue_map(
                 &[(r.label.as_str(), r.eigenvalues)],
                 r.contraction_radius,
-                common.plot_size,
+                output.plot_size,
             ),
         );
     }
@@ -71,7 +72,7 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
         gain: r.k,
         closed_loop_eigenvalues: Eigenvalue::all(r.eigenvalues),
         trajectory: TrajectoryReport {
-            steps: common.steps,
+            steps: output.steps,
             sample_time: plant.sample_time,
             x0: &plant.x0[0],
         },
@@ -83,23 +84,23 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, common: &Common) -> (FileSet
 
 /// Writes a controller's files, with its trajectory `tr`, to `--out` or `default_dir`, and
 /// returns the folder.
-pub fn write(r: &ControllerResult, tr: &Trajectory, common: &Common, default_dir: PathBuf) -> Result<(PathBuf, Value)> {
-    let (fs, summary) = files(r, tr, common);
-    let dir = common.out.clone().unwrap_or(default_dir);
-    commit(common, &[(dir.clone(), &fs)])?;
+pub fn write(r: &ControllerResult, tr: &Trajectory, output: &Output, default_dir: PathBuf) -> Result<(PathBuf, Value)> {
+    let (fs, summary) = files(r, tr, output);
+    let dir = output.dir.clone().unwrap_or(default_dir);
+    commit(output, &[(dir.clone(), &fs)])?;
     Ok((dir, summary))
 }
 
 /// Commits result folders ([`export::commit_with`]). When another ngdctl is writing one of
 /// them it waits, saying so once on stderr, or with `--no-wait` fails at once (exit code 8).
-pub fn commit(common: &Common, sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
+pub fn commit(output: &Output, sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathBuf>> {
     let notice = |dir: &Path| {
         eprintln!(
             "ngdctl: waiting for {} (another ngdctl is writing it)",
             crate::error::printable(&dir.display().to_string())
         )
     };
-    let wait = if common.no_wait {
+    let wait = if output.no_wait {
         Wait::Fail
     } else {
         Wait::Block(&notice)
@@ -109,11 +110,11 @@ pub fn commit(common: &Common, sets: &[(PathBuf, &FileSet)]) -> Result<Vec<PathB
 
 /// Prints either the human text (built lazily) or the JSON summary, unless --quiet. A closed
 /// pipe (`ngdctl design | head`) is not an error.
-pub fn print(common: &Common, summary: &Value, text: impl FnOnce() -> String) -> Result<()> {
-    if common.quiet {
+pub fn print(output: &Output, summary: &Value, text: impl FnOnce() -> String) -> Result<()> {
+    if output.quiet {
         return Ok(());
     }
-    let out = match common.format {
+    let out = match output.format {
         Format::Json => json::to_string(summary),
         Format::Text => text(),
     };

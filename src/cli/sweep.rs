@@ -1,6 +1,7 @@
 //! `ngdctl sweep`: NGD designs over a grid of α, in parallel, with Corollary 1's predicted
 //! eigenvalue sensitivity beside the finite-difference one.
 
+use super::options::{self, Output};
 use super::outputs;
 use super::Common;
 use crate::error::{Error, Result};
@@ -9,6 +10,7 @@ use crate::format::{optional, shortest};
 use crate::grid::{self, Spacing};
 use crate::ngd::sweep::{run_grid_with, GridPoint};
 use crate::ngd::{self, NgdDesign, NgdParams};
+use crate::plant::Plant;
 use crate::report::{Eigenvalue, Envelope, LimitsReport, PlantReport, SweepLimitUse, SweepReport, SweepRowReport};
 use clap::Args;
 use std::io::IsTerminal;
@@ -87,26 +89,52 @@ fn finite_difference(points: &[GridPoint], j: usize, i: usize) -> Option<f64> {
     (a1 != a0).then(|| (v1 - v0) / (a1 - a0))
 }
 
+/// `sweep`'s arguments, checked: the α grid and λ (every (α, λ) a valid
+/// [`NgdParams`]), the plant with its limits, the solver options and the output settings.
+struct SweepRun {
+    plant: Plant,
+    alphas: Vec<f64>,
+    lambda: f64,
+    opts: ngd::DesignOptions,
+    /// Whether the count of finished points is drawn on stderr (a terminal, not --quiet).
+    bar: bool,
+    output: Output,
+}
+
+impl SweepRun {
+    fn from_args(args: SweepArgs) -> Result<Self> {
+        let alphas = match (&args.alpha, &args.alpha_log) {
+            (Some(s), _) => grid::parse("--alpha", s, Spacing::Linear)?,
+            (None, Some(s)) => grid::parse("--alpha-log", s, Spacing::Log)?,
+            (None, None) => return Err(Error::Usage("give --alpha or --alpha-log".into())),
+        };
+        for &alpha in &alphas {
+            NgdParams::new(alpha, args.lambda)?;
+        }
+        let bar = std::io::stderr().is_terminal() && !args.common.quiet;
+        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        // The bar counts points; the per-solve progress of `design` stays off in a sweep.
+        let opts = options::design_options(args.solver, Some(args.formulation), false, false);
+        Ok(SweepRun {
+            plant,
+            alphas,
+            lambda: args.lambda,
+            opts,
+            bar,
+            output,
+        })
+    }
+}
+
 pub fn run(args: SweepArgs) -> Result<()> {
-    let alphas = match (&args.alpha, &args.alpha_log) {
-        (Some(s), _) => grid::parse("--alpha", s, Spacing::Linear)?,
-        (None, Some(s)) => grid::parse("--alpha-log", s, Spacing::Log)?,
-        (None, None) => return Err(Error::Usage("give --alpha or --alpha-log".into())),
-    };
-    NgdParams::new(alphas[0], args.lambda)?;
-    let plant = args.common.load_plant_with(&args.limits)?;
-    let progress = if std::io::stderr().is_terminal() && !args.common.quiet {
-        indicatif::ProgressBar::new(alphas.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
+    let run = SweepRun::from_args(args)?;
+    let plant = &run.plant;
+    let progress = match run.bar {
+        true => indicatif::ProgressBar::new(run.alphas.len() as u64),
+        false => indicatif::ProgressBar::hidden(),
     };
     let t0 = std::time::Instant::now();
-    let opts = ngd::DesignOptions {
-        formulation: args.formulation.into(),
-        solver: args.solver.into(),
-        ..Default::default()
-    };
-    let points = run_grid_with(&plant, &alphas, args.lambda, &opts, &progress);
+    let points = run_grid_with(plant, &run.alphas, run.lambda, &run.opts, &progress);
     progress.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
 
@@ -207,30 +235,30 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let mut fs = FileSet::new();
     fs.add("sweep.csv", csv::table(&header, &rows));
     fs.add("eigenvalues.csv", csv::table(&eig_header, &eig_rows));
-    if args.common.plot {
-        fs.add("sweep.svg", figure(&points, args.lambda, &args.common));
+    if run.output.plot {
+        fs.add("sweep.svg", figure(&points, run.lambda, &run.output));
     }
     let mut summary = json::value(&SweepReport {
         envelope: Envelope::new("sweep"),
-        plant: PlantReport::new(&plant),
-        lambda: args.lambda,
+        plant: PlantReport::new(plant),
+        lambda: run.lambda,
         points: points.len(),
         certified: points.len() - failed,
         failed,
         wall_time_s: wall,
         rows: json_rows,
-        limits: LimitsReport::of(&plant),
+        limits: LimitsReport::of(plant),
     });
     fs.add_marker(&mut summary);
-    let dir = args
-        .common
-        .out
+    let dir = run
+        .output
+        .dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&plant.name).join("sweep"));
-    outputs::commit(&args.common, &[(dir.clone(), &fs)])?;
-    outputs::print(&args.common, &summary, || {
+    outputs::commit(&run.output, &[(dir.clone(), &fs)])?;
+    outputs::print(&run.output, &summary, || {
         let mut s = text(&points, &rows, &dir, wall);
-        if let Some(l) = super::limit_args::describe(&plant) {
+        if let Some(l) = super::limit_args::describe(plant) {
             s = format!("{l}\n{s}");
         }
         s
@@ -247,7 +275,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
 
 /// Eigenvalue loci and ρ(A+BK) against α with Theorem 2's margin and √λ (NaN gaps at
 /// failed points).
-fn figure(points: &[GridPoint], lambda: f64, common: &Common) -> String {
+fn figure(points: &[GridPoint], lambda: f64, output: &Output) -> String {
     let alphas: Vec<f64> = points.iter().map(|p| p.alpha).collect();
     let get = |f: &dyn Fn(&NgdDesign) -> f64| -> Vec<f64> {
         points
@@ -266,7 +294,7 @@ fn figure(points: &[GridPoint], lambda: f64, common: &Common) -> String {
         .collect();
     let rho = get(&|d| d.certificate.spectral_radius);
     let bound = get(&|d| d.certificate.alpha_bound);
-    crate::export::svg::sweep_figure(&alphas, &eigs, &rho, &bound, Some(lambda.sqrt()), common.plot_size)
+    crate::export::svg::sweep_figure(&alphas, &eigs, &rho, &bound, Some(lambda.sqrt()), output.plot_size)
 }
 
 /// Columns of a sweep row before the limit ratios (present only with limits).
