@@ -128,116 +128,12 @@ impl SweepRun {
 
 pub fn run(args: SweepArgs) -> Result<()> {
     let run = SweepRun::from_args(args)?;
+    let (points, wall) = solve(&run);
     let plant = &run.plant;
-    let progress = match run.bar {
-        true => indicatif::ProgressBar::new(run.alphas.len() as u64),
-        false => indicatif::ProgressBar::hidden(),
-    };
-    let t0 = std::time::Instant::now();
-    let points = run_grid_with(plant, &run.alphas, run.lambda, &run.opts, &progress);
-    progress.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
-
     let limited = plant.limits.is_active();
-    let mut rows = Vec::new();
-    let mut eig_rows = Vec::new();
-    let mut json_rows = Vec::new();
-    for (j, p) in points.iter().enumerate() {
-        let d = p.outcome.as_ref().ok();
-        let c = d.map(|d| &d.certificate);
-        let message = p.outcome.as_ref().err().map(|e| e.to_string()).unwrap_or_default();
-        let k_norm = d.and_then(|d| crate::linalg::norm2(&d.k).ok());
-        rows.push(vec![
-            shortest(p.alpha),
-            p.status().to_string(),
-            optional(c.map(|c| c.spectral_radius)),
-            optional(c.map(|c| c.rho_sigma_p)),
-            optional(c.map(|c| c.alpha_bound)),
-            optional(c.map(|c| c.alpha_margin)),
-            optional(k_norm),
-            optional(c.map(|c| c.trace_sigma)),
-            optional(c.map(|c| c.trace_stationary)),
-            optional(d.and_then(|d| d.attempts.last()).map(|a| a.iterations as f64)),
-            shortest(p.time),
-            message.clone(),
-            method(p).unwrap_or_default().to_string(),
-        ]);
-        let (u_ratio, x_ratio) = max_ratios(d);
-        if limited {
-            rows.last_mut()
-                .expect("pushed above")
-                .extend([optional(u_ratio), optional(x_ratio)]);
-        }
-        json_rows.push(SweepRowReport {
-            alpha: p.alpha,
-            status: p.status(),
-            spectral_radius: c.map(|c| c.spectral_radius),
-            rho_sigma_p: c.map(|c| c.rho_sigma_p),
-            alpha_bound: c.map(|c| c.alpha_bound),
-            alpha_margin: c.map(|c| c.alpha_margin),
-            gain_norm: k_norm,
-            trace_sigma: c.map(|c| c.trace_sigma),
-            trace_stationary: c.map(|c| c.trace_stationary),
-            solve_time_s: p.time,
-            message: (!message.is_empty()).then_some(message),
-            method: method(p),
-            eigenvalues: d.map(|d| Eigenvalue::all(&d.eigenvalues)),
-            limits: limited.then(|| SweepLimitUse {
-                max_input_ratio: u_ratio,
-                max_state_ratio: x_ratio,
-                tightest: c.and_then(|c| c.limits.as_ref()).and_then(|l| l.tightest.as_deref()),
-            }),
-        });
-        if let Some(d) = d {
-            for (i, (z, mu)) in eigen_pairs(d).into_iter().enumerate() {
-                eig_rows.push(vec![
-                    shortest(p.alpha),
-                    (i + 1).to_string(),
-                    shortest(z.re),
-                    shortest(z.im),
-                    shortest(z.norm()),
-                    shortest(mu),
-                    shortest(-2.0 * mu),
-                    optional(finite_difference(&points, j, i)),
-                ]);
-            }
-        }
-    }
+    let rows: Vec<SweepRowReport> = points.iter().map(|p| row(p, limited)).collect();
+    let mut fs = files(&run, &points, &rows);
     let failed = points.iter().filter(|p| p.outcome.is_err()).count();
-    let mut header = vec![
-        "alpha",
-        "status",
-        "spectral_radius",
-        "rho_sigma_p",
-        "alpha_bound",
-        "alpha_margin",
-        "gain_norm",
-        "trace_sigma",
-        "trace_stationary",
-        "iterations",
-        "solve_time_s",
-        "message",
-        "method",
-    ];
-    if limited {
-        header.extend(["max_input_ratio", "max_state_ratio"]);
-    }
-    let eig_header = [
-        "alpha",
-        "index",
-        "re",
-        "im",
-        "abs",
-        "sigma_p_eigenvalue",
-        "paper_sensitivity",
-        "finite_difference_sensitivity",
-    ];
-    let mut fs = FileSet::new();
-    fs.add("sweep.csv", csv::table(&header, &rows));
-    fs.add("eigenvalues.csv", csv::table(&eig_header, &eig_rows));
-    if run.output.plot {
-        fs.add("sweep.svg", figure(&points, run.lambda, &run.output));
-    }
     let mut summary = json::value(&SweepReport {
         envelope: Envelope::new("sweep"),
         plant: PlantReport::new(plant),
@@ -246,7 +142,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         certified: points.len() - failed,
         failed,
         wall_time_s: wall,
-        rows: json_rows,
+        rows: rows.clone(),
         limits: LimitsReport::of(plant),
     });
     fs.add_marker(&mut summary);
@@ -273,6 +169,150 @@ pub fn run(args: SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// Designs every α of the grid in parallel (a bar on stderr counts them); returns the points
+/// in grid order and the wall time in seconds.
+fn solve(run: &SweepRun) -> (Vec<GridPoint>, f64) {
+    let progress = match run.bar {
+        true => indicatif::ProgressBar::new(run.alphas.len() as u64),
+        false => indicatif::ProgressBar::hidden(),
+    };
+    let t0 = std::time::Instant::now();
+    let points = run_grid_with(&run.plant, &run.alphas, run.lambda, &run.opts, &progress);
+    progress.finish_and_clear();
+    (points, t0.elapsed().as_secs_f64())
+}
+
+/// One point's numbers (summary.json's row; sweep.csv and the text table format them).
+fn row(p: &GridPoint, limited: bool) -> SweepRowReport<'_> {
+    let d = p.outcome.as_ref().ok();
+    let c = d.map(|d| &d.certificate);
+    let (u_ratio, x_ratio) = max_ratios(d);
+    SweepRowReport {
+        alpha: p.alpha,
+        status: p.status(),
+        spectral_radius: c.map(|c| c.spectral_radius),
+        rho_sigma_p: c.map(|c| c.rho_sigma_p),
+        alpha_bound: c.map(|c| c.alpha_bound),
+        alpha_margin: c.map(|c| c.alpha_margin),
+        gain_norm: d.and_then(|d| crate::linalg::norm2(&d.k).ok()),
+        trace_sigma: c.map(|c| c.trace_sigma),
+        trace_stationary: c.map(|c| c.trace_stationary),
+        solve_time_s: p.time,
+        message: p
+            .outcome
+            .as_ref()
+            .err()
+            .map(|e| e.to_string())
+            .filter(|m| !m.is_empty()),
+        method: method(p),
+        eigenvalues: d.map(|d| Eigenvalue::all(&d.eigenvalues)),
+        limits: limited.then(|| SweepLimitUse {
+            max_input_ratio: u_ratio,
+            max_state_ratio: x_ratio,
+            tightest: c.and_then(|c| c.limits.as_ref()).and_then(|l| l.tightest.as_deref()),
+        }),
+    }
+}
+
+/// The columns of sweep.csv; [`LIMIT_HEADER`] follows them when limits are active.
+const HEADER: [&str; 13] = [
+    "alpha",
+    "status",
+    "spectral_radius",
+    "rho_sigma_p",
+    "alpha_bound",
+    "alpha_margin",
+    "gain_norm",
+    "trace_sigma",
+    "trace_stationary",
+    "iterations",
+    "solve_time_s",
+    "message",
+    "method",
+];
+
+/// The limit columns of sweep.csv.
+const LIMIT_HEADER: [&str; 2] = ["max_input_ratio", "max_state_ratio"];
+
+/// The columns of eigenvalues.csv: one row per certified point and eigenvalue.
+const EIGEN_HEADER: [&str; 8] = [
+    "alpha",
+    "index",
+    "re",
+    "im",
+    "abs",
+    "sigma_p_eigenvalue",
+    "paper_sensitivity",
+    "finite_difference_sensitivity",
+];
+
+/// sweep.csv, eigenvalues.csv and with --plot sweep.svg.
+fn files(run: &SweepRun, points: &[GridPoint], rows: &[SweepRowReport]) -> FileSet {
+    let mut header = HEADER.to_vec();
+    if run.plant.limits.is_active() {
+        header.extend(LIMIT_HEADER);
+    }
+    let cells: Vec<Vec<String>> = points.iter().zip(rows).map(|(p, r)| csv_row(p, r)).collect();
+    let mut fs = FileSet::new();
+    fs.add("sweep.csv", csv::table(&header, &cells));
+    fs.add("eigenvalues.csv", csv::table(&EIGEN_HEADER, &eigen_rows(points)));
+    if run.output.plot {
+        fs.add("sweep.svg", figure(points, run.lambda, &run.output));
+    }
+    fs
+}
+
+/// A row of sweep.csv: the numbers of `r` as text, with the solver's iteration count.
+fn csv_row(p: &GridPoint, r: &SweepRowReport) -> Vec<String> {
+    let iterations = p
+        .outcome
+        .as_ref()
+        .ok()
+        .and_then(|d| d.attempts.last())
+        .map(|a| a.iterations as f64);
+    let mut cells = vec![
+        shortest(r.alpha),
+        r.status.to_string(),
+        optional(r.spectral_radius),
+        optional(r.rho_sigma_p),
+        optional(r.alpha_bound),
+        optional(r.alpha_margin),
+        optional(r.gain_norm),
+        optional(r.trace_sigma),
+        optional(r.trace_stationary),
+        optional(iterations),
+        shortest(r.solve_time_s),
+        r.message.clone().unwrap_or_default(),
+        r.method.unwrap_or_default().to_string(),
+    ];
+    if let Some(l) = &r.limits {
+        cells.extend([optional(l.max_input_ratio), optional(l.max_state_ratio)]);
+    }
+    cells
+}
+
+/// The rows of eigenvalues.csv: per certified point, each closed-loop eigenvalue with its
+/// ΣP eigenvalue, Corollary 1's sensitivity −2μ and the finite-difference one.
+fn eigen_rows(points: &[GridPoint]) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for (j, p) in points.iter().enumerate() {
+        let Ok(d) = &p.outcome else { continue };
+        for (i, (z, mu)) in eigen_pairs(d).into_iter().enumerate() {
+            rows.push(vec![
+                shortest(p.alpha),
+                (i + 1).to_string(),
+                shortest(z.re),
+                shortest(z.im),
+                shortest(z.norm()),
+                shortest(mu),
+                shortest(-2.0 * mu),
+                optional(finite_difference(points, j, i)),
+            ]);
+        }
+    }
+    rows
+}
+
 /// Eigenvalue loci and ρ(A+BK) against α with Theorem 2's margin and √λ (NaN gaps at
 /// failed points).
 fn figure(points: &[GridPoint], lambda: f64, output: &Output) -> String {
@@ -297,9 +337,6 @@ fn figure(points: &[GridPoint], lambda: f64, output: &Output) -> String {
     crate::export::svg::sweep_figure(&alphas, &eigs, &rho, &bound, Some(lambda.sqrt()), output.plot_size)
 }
 
-/// Columns of a sweep row before the limit ratios (present only with limits).
-const LIMIT_COLUMNS: usize = 13;
-
 /// The largest peak/limit ratio over the limited inputs and over the limited states of a
 /// certified point (None: failed, or nothing of that kind limited).
 fn max_ratios(d: Option<&NgdDesign>) -> (Option<f64>, Option<f64>) {
@@ -313,18 +350,20 @@ fn max_ratios(d: Option<&NgdDesign>) -> (Option<f64>, Option<f64>) {
 /// At most this many rows are printed; sweep.csv has all of them.
 const MAX_PRINTED: usize = 60;
 
-fn text(points: &[GridPoint], rows: &[Vec<String>], dir: &std::path::Path, wall: f64) -> String {
-    // With limits, two columns before `method`: the largest peak/limit of the inputs and of the states.
-    let limited = rows.first().is_some_and(|r| r.len() > LIMIT_COLUMNS);
-    let num = |x: &str| {
-        x.parse::<f64>()
-            .map(|v| format!("{v:.6}"))
-            .unwrap_or_else(|_| "-".into())
-    };
-    let ratios = |u: &str, x: &str| match limited {
-        true => format!(" {u:>10} {x:>10}"),
-        false => String::new(),
-    };
+/// A number of the table with six decimals, `-` where there is none.
+fn cell(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{v:.6}"))
+}
+
+/// With limits, two columns before `method`: the largest peak/limit of the inputs and of
+/// the states.
+fn ratio_cells(limits: Option<(String, String)>) -> String {
+    limits.map_or_else(String::new, |(u, x)| format!(" {u:>10} {x:>10}"))
+}
+
+/// The printed table (every `step`th row of at most [`MAX_PRINTED`]) and the summary line.
+fn text(points: &[GridPoint], rows: &[SweepRowReport], dir: &std::path::Path, wall: f64) -> String {
+    let limited = rows.first().is_some_and(|r| r.limits.is_some());
     let mut s = format!(
         "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10} {:>10} {:>10} {:>8}{}  {}\n",
         "alpha",
@@ -336,27 +375,28 @@ fn text(points: &[GridPoint], rows: &[Vec<String>], dir: &std::path::Path, wall:
         "tr Sigma",
         "tr S_inf",
         "ms",
-        ratios("u/limit", "x/limit"),
+        ratio_cells(limited.then(|| ("u/limit".into(), "x/limit".into()))),
         "method"
     );
     let step = points.len().div_ceil(MAX_PRINTED).max(1);
-    for (p, r) in points.iter().zip(rows).step_by(step) {
-        let limit_cells = match limited {
-            true => ratios(&num(&r[LIMIT_COLUMNS]), &num(&r[LIMIT_COLUMNS + 1])),
-            false => String::new(),
-        };
+    for r in rows.iter().step_by(step) {
+        let limits = r
+            .limits
+            .as_ref()
+            .map(|l| (cell(l.max_input_ratio), cell(l.max_state_ratio)));
         s += &format!(
-            "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}{limit_cells}  {}\n",
-            shortest(p.alpha),
-            p.status(),
-            num(&r[2]),
-            num(&r[5]),
-            num(&r[4]),
-            r[6].parse::<f64>().unwrap_or(f64::NAN),
-            num(&r[7]),
-            num(&r[8]),
-            p.time * 1e3,
-            method(p).unwrap_or("-")
+            "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}{}  {}\n",
+            shortest(r.alpha),
+            r.status,
+            cell(r.spectral_radius),
+            cell(r.alpha_margin),
+            cell(r.alpha_bound),
+            r.gain_norm.unwrap_or(f64::NAN),
+            cell(r.trace_sigma),
+            cell(r.trace_stationary),
+            r.solve_time_s * 1e3,
+            ratio_cells(limits),
+            r.method.unwrap_or("-")
         );
     }
     if step > 1 {
