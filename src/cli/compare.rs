@@ -371,6 +371,14 @@ fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entr
 /// metrics.csv: header and one row per controller. Settling times that did not settle within
 /// the horizon are `inf`; cells that do not apply are empty.
 fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<String>>) {
+    let noisy = entries.iter().any(|e| e.noise.is_some());
+    let rows = entries.iter().map(|e| metrics_row(e, noisy)).collect();
+    (metrics_header(plant, noisy), rows)
+}
+
+/// The columns of metrics.csv: the noise columns with `--noise`, the limit columns with
+/// limits.
+fn metrics_header(plant: &Plant, noisy: bool) -> Vec<String> {
     let mut h: Vec<String> = [
         "controller",
         "kind",
@@ -394,7 +402,6 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
         ]
         .map(String::from),
     );
-    let noisy = entries.iter().any(|e| e.noise.is_some());
     if noisy {
         h.extend(["trace_cov_empirical", "trace_cov_expected", "noise_seed", "noise_runs"].map(String::from));
     }
@@ -413,101 +420,65 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
             h.push("fraction_outside_limits".into());
         }
     }
-    let rows = entries
-        .iter()
-        .map(|e| {
-            let m = &e.metrics;
-            let (alpha, lambda, spec) = match &e.controller {
-                Controller::Ngd(d) => (
-                    format::shortest(d.params.alpha),
-                    format::shortest(d.params.lambda),
-                    String::new(),
-                ),
-                Controller::Lqr(c) => (String::new(), String::new(), c.spec.to_string()),
-            };
-            let mut r = vec![
-                e.label.clone(),
-                e.kind().into(),
-                alpha,
-                lambda,
-                spec,
-                format::shortest(m.spectral_radius),
-            ];
-            r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), format::shortest)));
-            r.extend(m.peak_abs_state.iter().map(|x| format::shortest(*x)));
-            r.extend(m.peak_abs_input.iter().map(|x| format::shortest(*x)));
-            r.push(format::shortest(m.control_energy));
-            r.push(format::shortest(m.quadratic_cost));
-            r.push(format::shortest(m.trace_stationary_covariance));
-            r.push(e.trace_sigma_design().map_or(String::new(), format::shortest));
-            if let Some(n) = &e.noise {
-                r.extend([
-                    format::shortest(n.trace),
-                    format::shortest(n.expected_trace),
-                    n.options.seed.to_string(),
-                    n.options.runs.to_string(),
-                ]);
-            }
-            if let Some(l) = &e.limits {
-                r.extend(
-                    l.input_ratios
-                        .iter()
-                        .chain(&l.state_ratios)
-                        .flatten()
-                        .map(|x| format::shortest(*x)),
-                );
-                r.push(l.violates.to_string());
-                r.push(l.violations.join("; "));
-                if noisy {
-                    r.push(format::optional(l.noise_fraction_outside));
-                }
-            }
-            r
-        })
-        .collect();
-    (h, rows)
+    h
 }
 
+/// One controller's row of metrics.csv (`noisy`: whether the table has the noise columns).
+fn metrics_row(e: &Entry, noisy: bool) -> Vec<String> {
+    let m = &e.metrics;
+    let (alpha, lambda, spec) = match &e.controller {
+        Controller::Ngd(d) => (
+            format::shortest(d.params.alpha),
+            format::shortest(d.params.lambda),
+            String::new(),
+        ),
+        Controller::Lqr(c) => (String::new(), String::new(), c.spec.to_string()),
+    };
+    let mut r = vec![
+        e.label.clone(),
+        e.kind().into(),
+        alpha,
+        lambda,
+        spec,
+        format::shortest(m.spectral_radius),
+    ];
+    r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), format::shortest)));
+    r.extend(m.peak_abs_state.iter().map(|x| format::shortest(*x)));
+    r.extend(m.peak_abs_input.iter().map(|x| format::shortest(*x)));
+    r.push(format::shortest(m.control_energy));
+    r.push(format::shortest(m.quadratic_cost));
+    r.push(format::shortest(m.trace_stationary_covariance));
+    r.push(e.trace_sigma_design().map_or(String::new(), format::shortest));
+    if let Some(n) = &e.noise {
+        r.extend([
+            format::shortest(n.trace),
+            format::shortest(n.expected_trace),
+            n.options.seed.to_string(),
+            n.options.runs.to_string(),
+        ]);
+    }
+    if let Some(l) = &e.limits {
+        r.extend(
+            l.input_ratios
+                .iter()
+                .chain(&l.state_ratios)
+                .flatten()
+                .map(|x| format::shortest(*x)),
+        );
+        r.push(l.violates.to_string());
+        r.push(l.violations.join("; "));
+        if noisy {
+            r.push(format::optional(l.noise_fraction_outside));
+        }
+    }
+    r
+}
+
+/// compare's summary.json: the setup (plant, trajectory, cost, noise, limits) and one
+/// report per controller.
 fn summary_json(run: &CompareRun, entries: &[Entry]) -> Value {
     let plant = &run.plant;
-    let controllers = entries
-        .iter()
-        .map(|e| {
-            let m = &e.metrics;
-            CompareControllerReport {
-                label: &e.label,
-                kind: e.kind(),
-                folder: &e.label,
-                gain: e.k(),
-                metrics: CompareMetricsReport {
-                    spectral_radius: m.spectral_radius,
-                    settling_time: &m.settling_time,
-                    peak_abs_state: &m.peak_abs_state,
-                    peak_abs_input: &m.peak_abs_input,
-                    control_energy: m.control_energy,
-                    quadratic_cost: m.quadratic_cost,
-                    trace_sigma_inf: m.trace_stationary_covariance,
-                    trace_sigma_design: e.trace_sigma_design(),
-                },
-                kind_parameters: match &e.controller {
-                    Controller::Ngd(d) => CompareControllerKind::Ngd {
-                        alpha: d.params.alpha,
-                        lambda: d.params.lambda,
-                    },
-                    Controller::Lqr(c) => CompareControllerKind::Lqr {
-                        lqr_weights: c.spec.to_string(),
-                        dare: c.design.solution.stats(),
-                    },
-                },
-                limits: e.limits.as_ref(),
-                noise: e.noise.as_ref().map(|n| CompareNoiseReport {
-                    trace_cov_empirical: n.trace,
-                    trace_cov_expected: n.expected_trace,
-                    covariance_empirical: &n.covariance,
-                }),
-            }
-        })
-        .collect();
+    let controllers = entries.iter().map(controller_report).collect();
     let noise = entries
         .iter()
         .find_map(|e| e.noise.as_ref())
@@ -538,6 +509,43 @@ fn summary_json(run: &CompareRun, entries: &[Entry]) -> Value {
     })
 }
 
+/// One controller of summary.json: its gain, metrics, parameters, limit use and noise.
+fn controller_report(e: &Entry) -> CompareControllerReport<'_> {
+    let m = &e.metrics;
+    CompareControllerReport {
+        label: &e.label,
+        kind: e.kind(),
+        folder: &e.label,
+        gain: e.k(),
+        metrics: CompareMetricsReport {
+            spectral_radius: m.spectral_radius,
+            settling_time: &m.settling_time,
+            peak_abs_state: &m.peak_abs_state,
+            peak_abs_input: &m.peak_abs_input,
+            control_energy: m.control_energy,
+            quadratic_cost: m.quadratic_cost,
+            trace_sigma_inf: m.trace_stationary_covariance,
+            trace_sigma_design: e.trace_sigma_design(),
+        },
+        kind_parameters: match &e.controller {
+            Controller::Ngd(d) => CompareControllerKind::Ngd {
+                alpha: d.params.alpha,
+                lambda: d.params.lambda,
+            },
+            Controller::Lqr(c) => CompareControllerKind::Lqr {
+                lqr_weights: c.spec.to_string(),
+                dare: c.design.solution.stats(),
+            },
+        },
+        limits: e.limits.as_ref(),
+        noise: e.noise.as_ref().map(|n| CompareNoiseReport {
+            trace_cov_empirical: n.trace,
+            trace_cov_expected: n.expected_trace,
+            covariance_empirical: &n.covariance,
+        }),
+    }
+}
+
 fn unit(u: &str) -> String {
     if u.is_empty() {
         String::new()
@@ -546,11 +554,57 @@ fn unit(u: &str) -> String {
     }
 }
 
-/// The metrics as a table with one column per controller.
+/// A labelled row of the text table: one cell per controller.
+type TextRow = (String, Vec<String>);
+
+/// The metrics as a table with one column per controller, between the setup lines and the
+/// notes on limits.
 fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
-    let (plant, cost_spec) = (&run.plant, &run.cost_spec);
+    let plant = &run.plant;
     let horizon = run.output.steps as f64 * plant.sample_time;
-    let mut rows: Vec<(String, Vec<String>)> = Vec::new();
+    let mut t = format!(
+        "compare: {} ({}), x0 = {:?}, {} steps ({} s), lambda = {}\n",
+        plant.name,
+        plant.origin,
+        plant.x0[0].as_slice(),
+        run.output.steps,
+        format::sig_trim(horizon),
+        run.lambda
+    );
+    if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {
+        t += &format!(
+            "noise: {} runs from x[0] = 0, seed {}, covariance over k = {}..={} of each run\n",
+            n.options.runs, n.options.seed, n.window_start, n.options.steps
+        );
+    }
+    if let Some(l) = super::limit_args::describe(plant) {
+        t += &l;
+        t.push('\n');
+    }
+    t += &table(entries, &text_rows(run, entries, horizon));
+    for e in entries {
+        if let Some(l) = e.limits.as_ref().filter(|l| l.violates) {
+            t += &format!("{} violates {}\n", e.label, l.violations.join(", "));
+        }
+    }
+    if entries
+        .iter()
+        .any(|e| e.limits.as_ref().is_some_and(|l| l.noise_fraction_outside.is_some()))
+    {
+        t += "samples outside the limits (noise): over every run and k = 0..=N, outside the noise-free guarantee\n";
+    }
+    t += &format!(
+        "wrote {} (metrics.csv, trajectories.csv, summary.json, one folder per controller)\n",
+        root.display()
+    );
+    t
+}
+
+/// The rows of the text table (`horizon`: the simulated time in seconds, printed for a state
+/// that did not settle).
+fn text_rows(run: &CompareRun, entries: &[Entry], horizon: f64) -> Vec<TextRow> {
+    let plant = &run.plant;
+    let mut rows: Vec<TextRow> = Vec::new();
     let col = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     rows.push((
         "spectral radius rho(A+BK)".into(),
@@ -580,7 +634,7 @@ fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
         col(&|e| format::sig(e.metrics.control_energy)),
     ));
     rows.push((
-        format!("cost sum x'Qx + u'Ru ({cost_spec})"),
+        format!("cost sum x'Qx + u'Ru ({})", run.cost_spec),
         col(&|e| format::sig(e.metrics.quadratic_cost)),
     ));
     rows.push((
@@ -601,6 +655,12 @@ fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
             col(&|e| e.noise.as_ref().map_or("-".into(), |n| format::sig(n.expected_trace))),
         ));
     }
+    rows
+}
+
+/// The table laid out: a header line of the controllers' labels, then each row's label
+/// left-aligned and its cells right-aligned in columns of one width.
+fn table(entries: &[Entry], rows: &[TextRow]) -> String {
     let lw = rows.iter().map(|(l, _)| l.chars().count()).max().unwrap_or(0);
     let cw = entries
         .iter()
@@ -608,59 +668,25 @@ fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
         .chain(rows.iter().flat_map(|(_, v)| v.iter().map(|s| s.chars().count())))
         .max()
         .unwrap_or(0);
-    let mut t = format!(
-        "compare: {} ({}), x0 = {:?}, {} steps ({} s), lambda = {}\n",
-        plant.name,
-        plant.origin,
-        plant.x0[0].as_slice(),
-        run.output.steps,
-        format::sig_trim(horizon),
-        run.lambda
-    );
-    if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {
-        t += &format!(
-            "noise: {} runs from x[0] = 0, seed {}, covariance over k = {}..={} of each run\n",
-            n.options.runs, n.options.seed, n.window_start, n.options.steps
-        );
-    }
-    if let Some(l) = super::limit_args::describe(plant) {
-        t += &l;
-        t.push('\n');
-    }
-    t += &format!("{:lw$}", "");
+    let mut t = format!("{:lw$}", "");
     for e in entries {
         t += &format!("  {:>cw$}", e.label);
     }
     t.push('\n');
-    for (label, vals) in &rows {
+    for (label, vals) in rows {
         t += &format!("{label}{}", " ".repeat(lw - label.chars().count()));
         for v in vals {
             t += &format!("  {}{v}", " ".repeat(cw - v.chars().count()));
         }
         t.push('\n');
     }
-    for e in entries {
-        if let Some(l) = e.limits.as_ref().filter(|l| l.violates) {
-            t += &format!("{} violates {}\n", e.label, l.violations.join(", "));
-        }
-    }
-    if entries
-        .iter()
-        .any(|e| e.limits.as_ref().is_some_and(|l| l.noise_fraction_outside.is_some()))
-    {
-        t += "samples outside the limits (noise): over every run and k = 0..=N, outside the noise-free guarantee\n";
-    }
-    t += &format!(
-        "wrote {} (metrics.csv, trajectories.csv, summary.json, one folder per controller)\n",
-        root.display()
-    );
     t
 }
 
 /// The text rows of the limits: peak/limit of each limited input and state over the
 /// noise-free responses from the x0 set, whether the controller stays within every limit,
 /// and with `--noise` the fraction of noisy samples outside them.
-fn limit_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<(String, Vec<String>)>) {
+fn limit_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
     if !plant.limits.is_active() {
         return;
     }

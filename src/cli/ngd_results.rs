@@ -101,7 +101,6 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
 /// The human-readable report of a certified design.
 pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     let c = &d.certificate;
-    let last = d.attempts.last();
     let mut s = format!(
         "NGD design: {} ({}), alpha = {}, lambda = {}\n",
         plant.name, plant.origin, d.params.alpha, d.params.lambda
@@ -135,41 +134,48 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     if let Some(l) = &c.limits {
         s += &limits_text(plant, l);
     }
-    if let Some(a) = last {
-        s += &match &a.settings {
-            ngd::Step::Construction(con) => format!(
-                "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
-                con.method,
-                match con.poles.is_empty() {
-                    true => String::new(),
-                    false => format!(
-                        " at poles {}",
-                        outputs::eigen_list(
-                            &con.poles
-                                .iter()
-                                .map(|&p| nalgebra::Complex::new(p, 0.0))
-                                .collect::<Vec<_>>()
-                        )
-                    ),
-                },
-                if con.balanced { ", built in balanced units" } else { "" },
-                a.solve_time * 1e3
-            ),
-            ngd::Step::Solver(cfg) => format!(
-                "solver: {} ({}), {}, {} iterations, {:.1} ms",
-                cfg.solver.name(),
-                cfg.label,
-                a.status,
-                a.iterations,
-                a.solve_time * 1e3
-            ),
-        };
-        if d.attempts.len() > 1 {
-            s += &format!(" (attempt {} of the retry sequence)", d.attempts.len());
-        }
-        s.push('\n');
+    if let Some(a) = d.attempts.last() {
+        s += &method_line(a, d.attempts.len());
     }
     s += &format!("wrote {}\n", dir.display());
+    s
+}
+
+/// What produced the point: the construction (its poles) or the solver (its status and
+/// iterations), its time, and which attempt of the retry sequence (of `attempts`) it was.
+fn method_line(a: &ngd::Attempt, attempts: usize) -> String {
+    let mut s = match &a.settings {
+        ngd::Step::Construction(con) => format!(
+            "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
+            con.method,
+            match con.poles.is_empty() {
+                true => String::new(),
+                false => format!(
+                    " at poles {}",
+                    outputs::eigen_list(
+                        &con.poles
+                            .iter()
+                            .map(|&p| nalgebra::Complex::new(p, 0.0))
+                            .collect::<Vec<_>>()
+                    )
+                ),
+            },
+            if con.balanced { ", built in balanced units" } else { "" },
+            a.solve_time * 1e3
+        ),
+        ngd::Step::Solver(cfg) => format!(
+            "solver: {} ({}), {}, {} iterations, {:.1} ms",
+            cfg.solver.name(),
+            cfg.label,
+            a.status,
+            a.iterations,
+            a.solve_time * 1e3
+        ),
+    };
+    if attempts > 1 {
+        s += &format!(" (attempt {attempts} of the retry sequence)");
+    }
+    s.push('\n');
     s
 }
 

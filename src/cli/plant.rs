@@ -133,8 +133,30 @@ fn with_units(names: &[String], units: &[String]) -> String {
         .join(", ")
 }
 
+/// `plant check`'s report: the plant's structure, its open-loop modes, controllability,
+/// noise, limits and warnings.
 fn check_text(p: &Plant, r: &Analysis) -> String {
-    let c = &r.controllability;
+    let mut s = structure_text(p);
+    s += &modes_text(p, r);
+    s += &controllability_text(p, r);
+    s += &noise_text(p, r);
+    if let Some(l) = super::limit_args::describe(p) {
+        s += &l;
+        s.push('\n');
+    }
+    if r.warnings.is_empty() {
+        s += "warnings: none\n";
+    } else {
+        s += "warnings:\n";
+        for w in &r.warnings {
+            s += &format!("  {w}\n");
+        }
+    }
+    s
+}
+
+/// Name, origin and description; time domain and sample time; states and inputs.
+fn structure_text(p: &Plant) -> String {
     let (n, m) = (p.n(), p.m());
     let mut s = format!("plant {} ({}): valid\n", p.name, p.origin);
     if let Some(d) = &p.description {
@@ -164,12 +186,18 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         if m == 1 { "" } else { "s" },
         with_units(&p.inputs, &p.input_units)
     );
+    s
+}
+
+/// The open-loop eigenvalues with |z|, class and PBH margin, the continuous-time ones, and
+/// the counts by class.
+fn modes_text(p: &Plant, r: &Analysis) -> String {
     let what = if p.discretisation.is_some() {
         "Ad = e^(A Ts)"
     } else {
         "A"
     };
-    s += &format!("open-loop eigenvalues of {what} (PBH margin: sigma_min([A - zI, B]) / max(1, ||[A B]||), uncontrollable at <= {:.0e}):\n", linalg::PBH_TOL);
+    let mut s = format!("open-loop eigenvalues of {what} (PBH margin: sigma_min([A - zI, B]) / max(1, ||[A B]||), uncontrollable at <= {:.0e}):\n", linalg::PBH_TOL);
     let cw = r
         .eigenvalues
         .iter()
@@ -181,7 +209,7 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         "  {:<cw$}  {:>10}  {:<8}  {:>10}\n",
         "eigenvalue", "|z|", "class", "PBH margin"
     );
-    for mode in &c.modes {
+    for mode in &r.controllability.modes {
         let z = mode.eigenvalue;
         s += &format!(
             "  {:<cw$}  {:>10.6}  {:<8}  {:>10.2e}\n",
@@ -204,7 +232,15 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         r.count(ModeClass::Marginal),
         r.count(ModeClass::Stable)
     );
-    s += "controllability:\n";
+    s
+}
+
+/// The controllability matrix's rank and condition, PBH on the modes that need control, and
+/// the verdict.
+fn controllability_text(p: &Plant, r: &Analysis) -> String {
+    let c = &r.controllability;
+    let n = p.n();
+    let mut s = String::from("controllability:\n");
     match (&c.singular_values, c.rank) {
         (Some(sv), Some(rank)) => {
             s += &format!(
@@ -233,8 +269,13 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
     } else {
         "  stabilizable, not controllable (see warnings)\n"
     };
+    s
+}
+
+/// The noise covariance's spectrum (and the continuous-time intensity's).
+fn noise_text(p: &Plant, r: &Analysis) -> String {
     let (lo, hi, k) = (r.noise.min, r.noise.max, r.noise.condition);
-    s += &format!(
+    let mut s = format!(
         "noise covariance W{}: eigenvalues in [{}, {}], condition number {}\n",
         if p.discretisation.is_some() {
             " = Wd (per step)"
@@ -251,18 +292,6 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
             format::sci(lo),
             format::sci(hi)
         );
-    }
-    if let Some(l) = super::limit_args::describe(p) {
-        s += &l;
-        s.push('\n');
-    }
-    if r.warnings.is_empty() {
-        s += "warnings: none\n";
-    } else {
-        s += "warnings:\n";
-        for w in &r.warnings {
-            s += &format!("  {w}\n");
-        }
     }
     s
 }
