@@ -283,43 +283,101 @@ pub fn build(
         m: b.ncols(),
         formulation,
     };
-    let (n, m) = (lay.n, lay.m);
+    let entries = Entries {
+        lay: &lay,
+        a,
+        b,
+        w,
+        alpha,
+        lambda,
+        w_factor: match (limits, formulation) {
+            (Some(_), Formulation::Reduced) => 1.0 + REDUCED_LIMIT_MARGIN,
+            _ => 1.0,
+        },
+    };
     let mut rows = Rows {
         i: vec![],
         j: vec![],
         v: vec![],
         b: vec![],
     };
-    let y = |i: usize, j: usize| -> Aff { (vec![(lay.sym(Sym::Y, i, j), 1.0)], 0.0) };
-    // S_ij = ((I − A) Y − B F)_ij.
-    let s_entry = |i: usize, j: usize| -> Aff {
-        let mut t: Vec<(usize, f64)> = (0..n).map(|k| (lay.sym(Sym::Y, k, j), -a[(i, k)])).collect();
-        t.push((lay.sym(Sym::Y, i, j), 1.0));
-        t.extend((0..m).map(|l| (lay.f(l, j), -b[(i, l)])));
-        (t, 0.0)
-    };
-    let sigma = |i: usize, j: usize| -> Aff {
-        if lay.full() {
-            (vec![(lay.sym(Sym::Sigma, i, j), 1.0)], 0.0)
-        } else {
-            scaled(sum(s_entry(i, j), s_entry(j, i)), 0.25 / alpha)
-        }
-    };
-    let z = |i: usize, j: usize| -> Aff { sum(y(i, j), scaled(sigma(i, j), -2.0 * alpha)) };
-    let mvar = |i: usize, j: usize| -> Aff { (vec![(lay.sym(Sym::M, i, j), 1.0)], 0.0) };
-    let ly = |i: usize, j: usize| -> Aff { scaled(y(i, j), lambda) };
-    let w_factor = match (limits, formulation) {
-        (Some(_), Formulation::Reduced) => 1.0 + REDUCED_LIMIT_MARGIN,
-        _ => 1.0,
-    };
-    let sigma_w = |i: usize, j: usize| -> Aff { sum(sigma(i, j), (vec![], -w_factor * w[(i, j)])) };
+    let zero_rows = push_equalities(&mut rows, &entries, fixed_gain);
+    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
+    push_theorem_cones(&mut rows, &mut cones, &entries);
+    if let Some(lim) = limits {
+        push_limits(&mut rows, &mut cones, &lay, lim);
+    }
+    assemble(rows, cones, lay, limits.is_some_and(|l| l.relax))
+}
 
+/// The affine entries (i, j) of Theorem 1's matrices over the variables of `lay`.
+struct Entries<'a> {
+    lay: &'a Layout,
+    a: &'a DMatrix<f64>,
+    b: &'a DMatrix<f64>,
+    w: &'a DMatrix<f64>,
+    alpha: f64,
+    lambda: f64,
+    /// W's factor in Σ − W ⪰ 0: 1, or 1 + [`REDUCED_LIMIT_MARGIN`] for the reduced
+    /// formulation under limits.
+    w_factor: f64,
+}
+
+impl Entries<'_> {
+    /// Y_ij.
+    fn y(&self, i: usize, j: usize) -> Aff {
+        (vec![(self.lay.sym(Sym::Y, i, j), 1.0)], 0.0)
+    }
+
+    /// S_ij = ((I − A) Y − B F)_ij.
+    fn s(&self, i: usize, j: usize) -> Aff {
+        let lay = self.lay;
+        let mut t: Vec<(usize, f64)> = (0..lay.n).map(|k| (lay.sym(Sym::Y, k, j), -self.a[(i, k)])).collect();
+        t.push((lay.sym(Sym::Y, i, j), 1.0));
+        t.extend((0..lay.m).map(|l| (lay.f(l, j), -self.b[(i, l)])));
+        (t, 0.0)
+    }
+
+    /// Σ_ij: the variable (full formulation) or (S + Sᵀ)_ij / (4α) (reduced).
+    fn sigma(&self, i: usize, j: usize) -> Aff {
+        if self.lay.full() {
+            (vec![(self.lay.sym(Sym::Sigma, i, j), 1.0)], 0.0)
+        } else {
+            scaled(sum(self.s(i, j), self.s(j, i)), 0.25 / self.alpha)
+        }
+    }
+
+    /// Z_ij = (Y − 2αΣ)_ij.
+    fn z(&self, i: usize, j: usize) -> Aff {
+        sum(self.y(i, j), scaled(self.sigma(i, j), -2.0 * self.alpha))
+    }
+
+    /// M_ij (full formulation only).
+    fn m(&self, i: usize, j: usize) -> Aff {
+        (vec![(self.lay.sym(Sym::M, i, j), 1.0)], 0.0)
+    }
+
+    /// λ Y_ij.
+    fn lambda_y(&self, i: usize, j: usize) -> Aff {
+        scaled(self.y(i, j), self.lambda)
+    }
+
+    /// (Σ − W)_ij, W scaled by `w_factor`.
+    fn sigma_minus_w(&self, i: usize, j: usize) -> Aff {
+        sum(self.sigma(i, j), (vec![], -self.w_factor * self.w[(i, j)]))
+    }
+}
+
+/// The zero-cone rows: A Y + B F = Y − 2αΣ (full) or S = Sᵀ (reduced, Σ eliminated), then
+/// F = K Y for a fixed gain. Returns their number.
+fn push_equalities(rows: &mut Rows, e: &Entries, fixed_gain: Option<&DMatrix<f64>>) -> usize {
+    let (n, m) = (e.lay.n, e.lay.m);
     let mut zero_rows = 0;
-    if lay.full() {
+    if e.lay.full() {
         // (A Y + B F − Y + 2αΣ)_{ij} = −S_ij + 2αΣ_ij = 0.
         for j in 0..n {
             for i in 0..n {
-                let (t, _) = sum(scaled(s_entry(i, j), -1.0), scaled(sigma(i, j), 2.0 * alpha));
+                let (t, _) = sum(scaled(e.s(i, j), -1.0), scaled(e.sigma(i, j), 2.0 * e.alpha));
                 rows.push_row(t, 0.0);
                 zero_rows += 1;
             }
@@ -328,7 +386,7 @@ pub fn build(
         // S − Sᵀ = 0 (strict upper triangle).
         for j in 0..n {
             for i in 0..j {
-                let (t, _) = sum(s_entry(i, j), scaled(s_entry(j, i), -1.0));
+                let (t, _) = sum(e.s(i, j), scaled(e.s(j, i), -1.0));
                 rows.push_row(t, 0.0);
                 zero_rows += 1;
             }
@@ -338,31 +396,41 @@ pub fn build(
     if let Some(k) = fixed_gain {
         for j in 0..n {
             for i in 0..m {
-                let mut e: Vec<(usize, f64)> = (0..n).map(|l| (lay.sym(Sym::Y, l, j), -k[(i, l)])).collect();
-                e.push((lay.f(i, j), 1.0));
-                rows.push_row(e, 0.0);
+                let mut t: Vec<(usize, f64)> = (0..n).map(|l| (e.lay.sym(Sym::Y, l, j), -k[(i, l)])).collect();
+                t.push((e.lay.f(i, j), 1.0));
+                rows.push_row(t, 0.0);
                 zero_rows += 1;
             }
         }
     }
-    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
-    rows.push_psd(2 * n, block(n, &ly, &z, &y));
+    zero_rows
+}
+
+/// Theorem 1's PSD cones: [[λY, Z], [Z, Y]], then [[Σ − W, Z], [Z, M]] and [[M, Y], [Y, Σ]]
+/// (full) or Σ − W alone (reduced).
+fn push_theorem_cones(rows: &mut Rows, cones: &mut Vec<SupportedConeT<f64>>, e: &Entries) {
+    let n = e.lay.n;
+    let (y, z, sigma) = (|i, j| e.y(i, j), |i, j| e.z(i, j), |i, j| e.sigma(i, j));
+    let (m, sigma_w) = (|i, j| e.m(i, j), |i, j| e.sigma_minus_w(i, j));
+    rows.push_psd(2 * n, block(n, &|i, j| e.lambda_y(i, j), &z, &y));
     cones.push(SupportedConeT::PSDTriangleConeT(2 * n));
-    if lay.full() {
-        rows.push_psd(2 * n, block(n, &sigma_w, &z, &mvar));
-        rows.push_psd(2 * n, block(n, &mvar, &y, &sigma));
+    if e.lay.full() {
+        rows.push_psd(2 * n, block(n, &sigma_w, &z, &m));
+        rows.push_psd(2 * n, block(n, &m, &y, &sigma));
         cones.push(SupportedConeT::PSDTriangleConeT(2 * n));
         cones.push(SupportedConeT::PSDTriangleConeT(2 * n));
     } else {
         rows.push_psd(n, sigma_w);
         cones.push(SupportedConeT::PSDTriangleConeT(n));
     }
-    if let Some(lim) = limits {
-        push_limits(&mut rows, &mut cones, &lay, lim);
-    }
+}
+
+/// The conic data of the accumulated rows; with `relaxed` limits one more variable γ (after
+/// the layout's) is the objective, minimised.
+fn assemble(rows: Rows, cones: Vec<SupportedConeT<f64>>, lay: Layout, relaxed: bool) -> ConicData {
     let nrows = rows.b.len();
-    let ncols = lay.len() + usize::from(limits.is_some_and(|l| l.relax));
-    let a_csc = CscMatrix::new_from_triplets(nrows, ncols, rows.i, rows.j, rows.v);
+    let ncols = lay.len() + usize::from(relaxed);
+    let a = CscMatrix::new_from_triplets(nrows, ncols, rows.i, rows.j, rows.v);
     let mut q = vec![0.0; ncols];
     if ncols > lay.len() {
         q[lay.len()] = 1.0;
@@ -371,7 +439,7 @@ pub fn build(
         layout: lay,
         p: CscMatrix::zeros((ncols, ncols)),
         q,
-        a: a_csc,
+        a,
         b: rows.b,
         cones,
     }
