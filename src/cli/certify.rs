@@ -152,10 +152,9 @@ pub fn run(args: CertifyArgs) -> Result<()> {
         r.status = "ngd-representable";
         r.gain_file = Some(gain_file.display().to_string());
     }
-    let mut dir = PathBuf::from("out").join(&plant.name);
-    dir.push(format!("certify-alpha-{}", crate::format::shortest(params.alpha)));
+    let folder = format!("certify-alpha-{}", crate::format::shortest(params.alpha));
     let tr = crate::sim::from_x0(&plant, &d.k, output.steps);
-    let (dir, summary) = outputs::write(&result, &tr, &output, dir)?;
+    let (dir, summary) = outputs::write(&result, &tr, &output, &folder)?;
     outputs::print(&output, &summary, || {
         format!(
             "gain {} IS representable in the NGD form of Theorem 1 at alpha = {}, lambda = {}\n{}",

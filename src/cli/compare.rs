@@ -217,11 +217,7 @@ impl CompareRun {
 pub fn run(args: CompareArgs) -> Result<()> {
     let run = CompareRun::from_args(args)?;
     let entries = controllers(&run)?;
-    let root = run
-        .output
-        .dir
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&run.plant.name).join("compare"));
+    let root = run.output.dir_or_default(&run.plant, "compare");
     let (sets, summary) = file_sets(&run, &entries, &root);
     outputs::commit(
         &run.output,
@@ -243,8 +239,7 @@ fn controllers(run: &CompareRun) -> Result<Vec<Entry>> {
     let mut entries = Vec::new();
     for p in &run.params {
         let d = ngd::design(plant, *p, &run.opts)?;
-        let label = leaf(&design::default_dir(plant, *p));
-        entries.push(entry(run, label, Controller::Ngd(Box::new(d)))?);
+        entries.push(entry(run, design::folder_name(*p), Controller::Ngd(Box::new(d)))?);
     }
     for c in lqrs {
         entries.push(entry(run, lqr::folder_name(&c.spec), Controller::Lqr(Box::new(c)))?);
@@ -322,13 +317,6 @@ fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool,
             svg::trajectory_figure(&meta, &series, noise.then_some(band.as_slice()), output.plot_size),
         );
     }
-}
-
-/// The last path component as a string.
-fn leaf(p: &Path) -> String {
-    p.file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
 }
 
 /// A controller's trajectory from x0, its metrics under the cost weights, its use of the

@@ -122,7 +122,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
         r.lambda_min_bisection = report.clone();
     }
     let tr = crate::sim::from_x0(&plant, &d.k, output.steps);
-    let (dir, summary) = outputs::write(&result, &tr, &output, results::default_dir(&plant, d.params))?;
+    let (dir, summary) = outputs::write(&result, &tr, &output, &results::folder_name(d.params))?;
     outputs::print(&output, &summary, || {
         let mut s = results::text(&plant, &d, &dir);
         if let Some(r) = &report {

@@ -78,8 +78,11 @@ pub fn describe(plant: &Plant) -> Option<String> {
             .zip(values)
             .filter(|(_, v)| v.is_finite())
             .map(|((n, u), v)| {
-                let unit = if u.is_empty() { String::new() } else { format!(" {u}") };
-                format!("|{n}| <= {}{unit}", crate::format::shortest(*v))
+                format!(
+                    "|{n}| <= {}{}",
+                    crate::format::shortest(*v),
+                    super::outputs::unit_suffix(u)
+                )
             })
             .collect()
     };

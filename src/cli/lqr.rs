@@ -68,7 +68,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
         let dir = match (&output.dir, several) {
             (Some(out), false) => out.clone(),
             (Some(out), true) => out.join(results::folder_name(&c.spec)),
-            (None, _) => results::default_dir(&plant, &c.spec),
+            (None, _) => options::default_dir(&plant, &results::folder_name(&c.spec)),
         };
         let result = results::controller_result(&plant, c);
         let tr = crate::sim::from_x0(&plant, &c.design.solution.k, output.steps);

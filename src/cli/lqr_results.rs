@@ -10,7 +10,7 @@ use crate::report::{ControllerReport, LqrReport};
 use crate::riccati::{self, DareOptions, LqrDesign, Method};
 use crate::weights::{self, WeightSpec};
 use clap::{Args, ValueEnum};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// `--riccati`, shared by `lqr` and `compare`.
 #[derive(Debug, Args)]
@@ -67,11 +67,6 @@ pub fn parse_specs(raw: &[String]) -> Result<Vec<WeightSpec>> {
 /// Folder name `lqr-<label>`.
 pub fn folder_name(spec: &WeightSpec) -> String {
     format!("lqr-{}", spec.label)
-}
-
-/// out/<plant>/lqr-<label>/.
-pub fn default_dir(plant: &Plant, spec: &WeightSpec) -> PathBuf {
-    PathBuf::from("out").join(&plant.name).join(folder_name(spec))
 }
 
 /// Resolves the spec for the plant (a weight problem is a usage error) and designs the

@@ -10,7 +10,6 @@ use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::report::{ControllerReport, NgdReport};
 use clap::Args;
-use std::path::PathBuf;
 
 /// `--solver`, shared by `design`, `sweep`, `certify` and `compare`.
 #[derive(Debug, Clone, Copy, Args)]
@@ -65,23 +64,21 @@ pub fn shows_progress(common: &Common) -> bool {
     std::io::stderr().is_terminal() && !common.quiet && !matches!(common.format, super::Format::Json)
 }
 
-/// out/<plant>/ngd-alpha-<α>[-lambda-<λ>]/.
-pub fn default_dir(plant: &Plant, p: NgdParams) -> PathBuf {
+/// The folder of a design, `ngd-alpha-<α>[-lambda-<λ>]` (λ only when not the default); also
+/// its label in figures and in compare's tables.
+pub fn folder_name(p: NgdParams) -> String {
     let mut name = format!("ngd-alpha-{}", crate::format::shortest(p.alpha));
     if p.lambda != ngd::DEFAULT_LAMBDA {
         name += &format!("-lambda-{}", crate::format::shortest(p.lambda));
     }
-    PathBuf::from("out").join(&plant.name).join(name)
+    name
 }
 
 /// Files and summary fields of an NGD design.
 pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerResult<'a> {
     ControllerResult {
         plant,
-        label: default_dir(plant, d.params)
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        label: folder_name(d.params),
         contraction_radius: Some(d.params.lambda.sqrt()),
         k: &d.k,
         eigenvalues: &d.eigenvalues,
@@ -219,7 +216,6 @@ fn limits_text(plant: &Plant, l: &LimitCertificate) -> String {
     for ch in checks() {
         s += &check_line(ch, width);
     }
-    let unit = |u: &String| if u.is_empty() { String::new() } else { format!(" {u}") };
     let peaks = plant
         .inputs
         .iter()
@@ -237,7 +233,7 @@ fn limits_text(plant: &Plant, l: &LimitCertificate) -> String {
             s += &format!(
                 "  peak |{name}| = {}{} = {} of its limit (noise-free, over the x0 set)\n",
                 crate::format::sig_trim(*peak),
-                unit(u),
+                outputs::unit_suffix(u),
                 crate::format::sig_trim(*r)
             );
         }

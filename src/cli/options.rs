@@ -35,6 +35,19 @@ pub struct Output {
     pub progress: bool,
 }
 
+impl Output {
+    /// `--out`, or the command's [`default_dir`] `out/<plant>/<folder>/`.
+    pub fn dir_or_default(&self, plant: &Plant, folder: &str) -> PathBuf {
+        self.dir.clone().unwrap_or_else(|| default_dir(plant, folder))
+    }
+}
+
+/// `out/<plant name>/<folder>/` under the working directory: where a result goes without
+/// `--out`.
+pub fn default_dir(plant: &Plant, folder: &str) -> PathBuf {
+    PathBuf::from("out").join(&plant.name).join(folder)
+}
+
 /// Checks `--steps`, loads the plant (its warnings go to stderr), lays `--u-max` / `--x-max`
 /// over the file's limits (`limits`: None for a command without them) and returns the plant
 /// with the output settings.

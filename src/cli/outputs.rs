@@ -82,11 +82,11 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet
     (fs, summary)
 }
 
-/// Writes a controller's files, with its trajectory `tr`, to `--out` or `default_dir`, and
-/// returns the folder.
-pub fn write(r: &ControllerResult, tr: &Trajectory, output: &Output, default_dir: PathBuf) -> Result<(PathBuf, Value)> {
+/// Writes a controller's files, with its trajectory `tr`, to `--out` or
+/// `out/<plant>/<folder>/`, and returns the folder and summary.json.
+pub fn write(r: &ControllerResult, tr: &Trajectory, output: &Output, folder: &str) -> Result<(PathBuf, Value)> {
     let (fs, summary) = files(r, tr, output);
-    let dir = output.dir.clone().unwrap_or(default_dir);
+    let dir = output.dir_or_default(r.plant, folder);
     commit(output, &[(dir.clone(), &fs)])?;
     Ok((dir, summary))
 }
@@ -147,6 +147,15 @@ pub fn matrix_table(rows: &[String], cols: &[String], m: &DMatrix<f64>) -> Strin
         out.push('\n');
     }
     out
+}
+
+/// A unit after a number, ` V`, or nothing for a quantity without a unit.
+pub fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
 }
 
 /// Eigenvalues as a comma-separated list, real ones without an imaginary part.

@@ -177,16 +177,21 @@ fn structure_text(p: &Plant) -> String {
         }
     }
     s += &format!(
-        "  n = {n} state{}: {}\n",
-        if n == 1 { "" } else { "s" },
+        "  n = {}: {}\n",
+        count(n, "state"),
         with_units(&p.states, &p.state_units)
     );
     s += &format!(
-        "  m = {m} input{}: {}\n",
-        if m == 1 { "" } else { "s" },
+        "  m = {}: {}\n",
+        count(m, "input"),
         with_units(&p.inputs, &p.input_units)
     );
     s
+}
+
+/// `1 state`, `4 states`.
+fn count(k: usize, noun: &str) -> String {
+    format!("{k} {noun}{}", if k == 1 { "" } else { "s" })
 }
 
 /// The open-loop eigenvalues with |z|, class and PBH margin, the continuous-time ones, and
@@ -438,15 +443,13 @@ fn new(args: NewArgs) -> Result<()> {
     };
     args.report.print(&report, || {
         format!(
-            "wrote {origin}: a {}-time template with {} state{} and {} input{} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
+            "wrote {origin}: a {}-time template with {} and {} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
             match report.time {
                 TimeDomain::Continuous => "continuous",
                 TimeDomain::Discrete => "discrete",
             },
-            plant.n(),
-            if plant.n() == 1 { "" } else { "s" },
-            plant.m(),
-            if plant.m() == 1 { "" } else { "s" },
+            count(plant.n(), "state"),
+            count(plant.m(), "input"),
         )
     })
 }

@@ -14,7 +14,6 @@ use crate::plant::Plant;
 use crate::report::{Eigenvalue, Envelope, LimitsReport, PlantReport, SweepLimitUse, SweepReport, SweepRowReport};
 use clap::Args;
 use std::io::IsTerminal;
-use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
@@ -146,11 +145,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         limits: LimitsReport::of(plant),
     });
     fs.add_marker(&mut summary);
-    let dir = run
-        .output
-        .dir
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&plant.name).join("sweep"));
+    let dir = run.output.dir_or_default(plant, "sweep");
     outputs::commit(&run.output, &[(dir.clone(), &fs)])?;
     outputs::print(&run.output, &summary, || {
         let mut s = text(&points, &rows, &dir, wall);
