@@ -407,41 +407,64 @@ pub fn template(name: &str, n: usize, m: usize, time: TimeArg, ts: f64) -> Strin
     )
 }
 
+/// `plant new`'s arguments, checked: the template text, validated as any plant file, the
+/// plant it describes, and where it goes.
+struct NewRun {
+    path: PathBuf,
+    text: String,
+    plant: Plant,
+    force: bool,
+    report: Report,
+}
+
+impl NewRun {
+    /// Checks --sample-time, writes the template in memory and validates it. The template goes
+    /// through the same validation as any plant file, so a bad NAME or --sample-time is
+    /// refused with the plant-file rule, as a usage error.
+    fn from_args(args: NewArgs) -> Result<Self> {
+        let ts = args.sample_time;
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::Usage(format!(
+                "--sample-time: must be a finite number of seconds > 0, got {ts}"
+            )));
+        }
+        let path = args.out.unwrap_or_else(|| PathBuf::from(format!("{}.toml", args.name)));
+        let text = template(&args.name, args.states, args.inputs, args.time, ts);
+        let origin = path.display().to_string();
+        let plant = plant::parse(&text, &origin)
+            .and_then(|s| plant::validate(s, &origin))
+            .map_err(|e| match e {
+                Error::Plant { field, problem, .. } if field == "name" => Error::Usage(format!("NAME: {problem}")),
+                e => Error::Usage(format!("--sample-time {ts}: the template does not validate: {e}")),
+            })?;
+        Ok(NewRun {
+            path,
+            text,
+            plant,
+            force: args.force,
+            report: args.report,
+        })
+    }
+}
+
 fn new(args: NewArgs) -> Result<()> {
-    let ts = args.sample_time;
-    if !(ts.is_finite() && ts > 0.0) {
-        return Err(Error::Usage(format!(
-            "--sample-time: must be a finite number of seconds > 0, got {ts}"
-        )));
+    let run = NewRun::from_args(args)?;
+    let (path, plant) = (&run.path, &run.plant);
+    if path.exists() && !run.force {
+        return Err(Error::output(path, "exists; pass --force to overwrite it"));
     }
-    let path = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.toml", args.name)));
-    let text = template(&args.name, args.states, args.inputs, args.time, ts);
-    // The template goes through the same validation as any plant file, so a bad NAME or
-    // --sample-time is refused with the plant-file rule, as a usage error.
+    write_file(path, &run.text)?;
     let origin = path.display().to_string();
-    let plant = plant::parse(&text, &origin)
-        .and_then(|s| plant::validate(s, &origin))
-        .map_err(|e| match e {
-            Error::Plant { field, problem, .. } if field == "name" => Error::Usage(format!("NAME: {problem}")),
-            e => Error::Usage(format!("--sample-time {ts}: the template does not validate: {e}")),
-        })?;
-    if path.exists() && !args.force {
-        return Err(Error::output(&path, "exists; pass --force to overwrite it"));
-    }
-    write_file(&path, &text)?;
     let report = PlantNewReport {
         envelope: Envelope::new("plant new"),
         file: &origin,
         name: &plant.name,
-        time: TimeDomain::of(&plant),
+        time: TimeDomain::of(plant),
         n: plant.n(),
         m: plant.m(),
         sample_time: plant.sample_time,
     };
-    args.report.print(&report, || {
+    run.report.print(&report, || {
         format!(
             "wrote {origin}: a {}-time template with {} and {} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
             match report.time {
