@@ -88,11 +88,13 @@ fn finite_difference(points: &[GridPoint], j: usize, i: usize) -> Option<f64> {
     (a1 != a0).then(|| (v1 - v0) / (a1 - a0))
 }
 
-/// `sweep`'s arguments, checked: the α grid and λ (every (α, λ) a valid
-/// [`NgdParams`]), the plant with its limits, the solver options and the output settings.
+/// `sweep`'s arguments, checked: the grid of (α, λ), the plant with its limits, the solver
+/// options and the output settings.
 struct SweepRun {
     plant: Plant,
-    alphas: Vec<f64>,
+    /// One checked (α, λ) per point, in grid order.
+    grid: Vec<NgdParams>,
+    /// λ of every point.
     lambda: f64,
     opts: ngd::DesignOptions,
     /// Whether the count of finished points is drawn on stderr (a terminal, not --quiet).
@@ -107,16 +109,18 @@ impl SweepRun {
             (None, Some(s)) => grid::parse("--alpha-log", s, Spacing::Log)?,
             (None, None) => return Err(Error::Usage("give --alpha or --alpha-log".into())),
         };
-        for &alpha in &alphas {
-            NgdParams::new(alpha, args.lambda)?;
-        }
+        // The grid's values are finite and > 0, so this is where a bad λ is refused.
+        let grid = alphas
+            .iter()
+            .map(|&alpha| NgdParams::new(alpha, args.lambda))
+            .collect::<Result<Vec<_>>>()?;
         let bar = std::io::stderr().is_terminal() && !args.common.quiet;
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
         // The bar counts points; the per-solve progress of `design` stays off in a sweep.
         let opts = options::design_options(args.solver, Some(args.formulation), false, false);
         Ok(SweepRun {
             plant,
-            alphas,
+            grid,
             lambda: args.lambda,
             opts,
             bar,
@@ -168,11 +172,12 @@ pub fn run(args: SweepArgs) -> Result<()> {
 /// in grid order and the wall time in seconds.
 fn solve(run: &SweepRun) -> (Vec<GridPoint>, f64) {
     let progress = match run.bar {
-        true => indicatif::ProgressBar::new(run.alphas.len() as u64),
+        true => indicatif::ProgressBar::new(run.grid.len() as u64),
         false => indicatif::ProgressBar::hidden(),
     };
     let t0 = std::time::Instant::now();
-    let points = run_grid_with(&run.plant, &run.alphas, run.lambda, &run.opts, &progress);
+    let alphas: Vec<f64> = run.grid.iter().map(|p| p.alpha).collect();
+    let points = run_grid_with(&run.plant, &alphas, run.lambda, &run.opts, &progress);
     progress.finish_and_clear();
     (points, t0.elapsed().as_secs_f64())
 }
