@@ -5,6 +5,7 @@
 
 use super::lqr_results::{self as lqr, LqrController, RiccatiArg};
 use super::ngd_results as design;
+use super::options::{self, Output};
 use super::outputs;
 use super::Common;
 use crate::error::{Error, Result};
@@ -18,7 +19,7 @@ use crate::report::{
     CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, TrajectoryReport, WeightsReport,
     NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
 };
-use crate::riccati::LqrWeights;
+use crate::riccati::{LqrWeights, Method};
 use crate::sim::{self, Trajectory};
 use crate::weights::{self, WeightSpec};
 use clap::Args;
@@ -149,84 +150,118 @@ fn alphas(given: &[f64], lambda: f64) -> Result<Vec<NgdParams>> {
     Ok(out)
 }
 
-pub fn run(args: CompareArgs) -> Result<()> {
-    // Arguments first, then the plant, then every computation, then the files.
-    let params = alphas(&args.alpha, args.lambda)?;
-    let raw: Vec<String> = if args.lqr.is_empty() {
-        PAPER_LQR.iter().map(|s| s.to_string()).collect()
-    } else {
-        args.lqr.clone()
-    };
-    let specs = lqr::parse_specs(&raw)?;
-    let cost_spec = weights::parse_weight_spec(&args.cost).map_err(cost_error)?;
-    if args.noise && !(1..=MAX_RUNS).contains(&args.runs) {
-        return Err(Error::Usage(format!(
-            "--runs: must be between 1 and {MAX_RUNS}, got {}",
-            args.runs
-        )));
-    }
-    if args.noise && args.common.steps == 0 {
-        return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
-    }
-    let plant = args.common.load_plant_with(&args.limits)?;
-    let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
-    let noise = args.noise.then_some(NoiseOptions {
-        seed: args.seed,
-        runs: args.runs,
-        steps: args.common.steps,
-    });
+/// `compare`'s arguments, checked: the NGD parameters and LQR specs (both de-duplicated),
+/// the cost weights resolved for the plant, the noise runs, the solver options and the
+/// output settings.
+struct CompareRun {
+    plant: Plant,
+    /// One (α, λ) per NGD controller.
+    params: Vec<NgdParams>,
+    /// λ of every NGD design.
+    lambda: f64,
+    /// One spec per LQR controller.
+    specs: Vec<WeightSpec>,
+    method: Method,
+    /// `--cost` as given and as resolved for the plant.
+    cost_spec: WeightSpec,
+    cost: LqrWeights,
+    /// `--noise`: the noise runs (None without it).
+    noise: Option<NoiseOptions>,
+    opts: ngd::DesignOptions,
+    output: Output,
+}
 
-    // LQR first (fast, and where weight errors show up), then the SDPs; rows list NGD first.
-    let method = args.riccati.method();
-    let lqrs = specs
+impl CompareRun {
+    /// Arguments first, then the plant, then what depends on the plant (the cost weights).
+    fn from_args(args: CompareArgs) -> Result<Self> {
+        let params = alphas(&args.alpha, args.lambda)?;
+        let raw: Vec<String> = if args.lqr.is_empty() {
+            PAPER_LQR.iter().map(|s| s.to_string()).collect()
+        } else {
+            args.lqr.clone()
+        };
+        let specs = lqr::parse_specs(&raw)?;
+        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(cost_error)?;
+        if args.noise && !(1..=MAX_RUNS).contains(&args.runs) {
+            return Err(Error::Usage(format!(
+                "--runs: must be between 1 and {MAX_RUNS}, got {}",
+                args.runs
+            )));
+        }
+        if args.noise && args.common.steps == 0 {
+            return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
+        }
+        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
+        let noise = args.noise.then_some(NoiseOptions {
+            seed: args.seed,
+            runs: args.runs,
+            steps: output.steps,
+        });
+        let opts = options::design_options(args.solver, None, false, output.progress);
+        Ok(CompareRun {
+            plant,
+            params,
+            lambda: args.lambda,
+            specs,
+            method: args.riccati.method(),
+            cost_spec,
+            cost,
+            noise,
+            opts,
+            output,
+        })
+    }
+}
+
+pub fn run(args: CompareArgs) -> Result<()> {
+    let run = CompareRun::from_args(args)?;
+    let entries = controllers(&run)?;
+    let root = run.output.dir_or_default(&run.plant, "compare");
+    let (sets, summary) = file_sets(&run, &entries, &root);
+    outputs::commit(
+        &run.output,
+        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
+    )?;
+    outputs::print(&run.output, &summary, || text(&run, &entries, &root))?;
+    Ok(())
+}
+
+/// Every controller, designed, simulated and measured. LQR first (fast, and where weight
+/// errors show up), then the SDPs; the rows list NGD first.
+fn controllers(run: &CompareRun) -> Result<Vec<Entry>> {
+    let plant = &run.plant;
+    let lqrs = run
+        .specs
         .iter()
-        .map(|s| lqr::solve(&plant, s, method))
+        .map(|s| lqr::solve(plant, s, run.method))
         .collect::<Result<Vec<_>>>()?;
     let mut entries = Vec::new();
-    let opts = ngd::DesignOptions {
-        solver: args.solver.into(),
-        progress: super::ngd_results::shows_progress(&args.common),
-        ..Default::default()
-    };
-    for p in &params {
-        let d = ngd::design(&plant, *p, &opts)?;
-        let label = leaf(&design::default_dir(&plant, *p));
-        entries.push(entry(
-            &plant,
-            label,
-            Controller::Ngd(Box::new(d)),
-            &cost,
-            noise,
-            args.common.steps,
-        )?);
+    for p in &run.params {
+        let d = ngd::design(plant, *p, &run.opts)?;
+        entries.push(entry(run, design::folder_name(*p), Controller::Ngd(Box::new(d)))?);
     }
     for c in lqrs {
-        entries.push(entry(
-            &plant,
-            lqr::folder_name(&c.spec),
-            Controller::Lqr(Box::new(c)),
-            &cost,
-            noise,
-            args.common.steps,
-        )?);
+        entries.push(entry(run, lqr::folder_name(&c.spec), Controller::Lqr(Box::new(c)))?);
     }
+    Ok(entries)
+}
 
-    let root = args
-        .common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&plant.name).join("compare"));
+/// One folder per controller and the compare folder (metrics.csv, trajectories.csv, the
+/// figures and summary.json, which is returned too).
+fn file_sets(run: &CompareRun, entries: &[Entry], root: &Path) -> (Vec<(PathBuf, FileSet)>, Value) {
+    let plant = &run.plant;
     let mut sets: Vec<(PathBuf, FileSet)> = Vec::new();
-    for e in &entries {
+    for e in entries {
         let mut result = match &e.controller {
-            Controller::Ngd(d) => design::controller_result(&plant, d),
-            Controller::Lqr(c) => lqr::controller_result(&plant, c),
+            Controller::Ngd(d) => design::controller_result(plant, d),
+            Controller::Lqr(c) => lqr::controller_result(plant, c),
         };
         result.command = "compare";
-        let (fs, _) = outputs::files(&result, &e.trajectory, &args.common);
+        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output);
         sets.push((root.join(&e.label), fs));
     }
-    let (header, rows) = metrics_table(&plant, &entries);
+    let (header, rows) = metrics_table(plant, entries);
     let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let labelled: Vec<(String, &Trajectory)> = entries.iter().map(|e| (e.label.clone(), &e.trajectory)).collect();
     let mut top = FileSet::new();
@@ -235,32 +270,24 @@ pub fn run(args: CompareArgs) -> Result<()> {
         "trajectories.csv",
         csv::trajectories(&plant.states, &plant.inputs, &labelled),
     );
-    if args.common.plot {
-        add_figures(&mut top, &plant, &entries, args.noise, &args.common);
+    if run.output.plot {
+        add_figures(&mut top, plant, entries, run.noise.is_some(), &run.output);
     }
-    let mut summary = summary_json(&plant, &args, &cost_spec, &cost, &entries);
+    let mut summary = summary_json(run, entries);
     top.add_marker(&mut summary);
-    sets.push((root.clone(), top));
-
-    outputs::commit(
-        &args.common,
-        &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
-    )?;
-    outputs::print(&args.common, &summary, || {
-        text(&plant, &args, &cost_spec, &entries, &root)
-    })?;
-    Ok(())
+    sets.push((root.to_path_buf(), top));
+    (sets, summary)
 }
 
 /// The paper's Figure 2/3 layout: NGD designs, LQR designs, and all of them, each a stack
 /// of state and input panels; with `--noise` every line gets a ±2σ band from the exactly
 /// propagated covariance Σ_k (Σ₀ = 0, tending to Σ∞).
-fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool, common: &super::Common) {
+fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool, output: &Output) {
     let meta = svg::PlantMeta::from(plant);
     let bands: Vec<Trajectory> = if noise {
         entries
             .iter()
-            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, common.steps, plant.sample_time))
+            .map(|e| sim::propagated_sigma(&plant.a, &plant.b, e.k(), &plant.w, output.steps, plant.sample_time))
             .collect()
     } else {
         Vec::new()
@@ -287,26 +314,15 @@ fn add_figures(top: &mut FileSet, plant: &Plant, entries: &[Entry], noise: bool,
         };
         top.add(
             name,
-            svg::trajectory_figure(&meta, &series, noise.then_some(band.as_slice()), common.plot_size),
+            svg::trajectory_figure(&meta, &series, noise.then_some(band.as_slice()), output.plot_size),
         );
     }
 }
 
-/// The last path component as a string.
-fn leaf(p: &Path) -> String {
-    p.file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
-}
-
-fn entry(
-    plant: &Plant,
-    label: String,
-    controller: Controller,
-    cost: &LqrWeights,
-    noise: Option<NoiseOptions>,
-    steps: usize,
-) -> Result<Entry> {
+/// A controller's trajectory from x0, its metrics under the cost weights, its use of the
+/// limits and, with `--noise`, its empirical covariance.
+fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entry> {
+    let (plant, cost, noise) = (&run.plant, &run.cost, run.noise);
     let (k, closed_loop, sigma_inf) = match &controller {
         Controller::Ngd(d) => (&d.k, &d.closed_loop, &d.stationary_covariance),
         Controller::Lqr(c) => (
@@ -315,7 +331,7 @@ fn entry(
             &c.design.stationary_covariance,
         ),
     };
-    let trajectory = sim::from_x0(plant, k, steps);
+    let trajectory = sim::from_x0(plant, k, run.output.steps);
     let metrics = metrics::evaluate(closed_loop, &trajectory, cost, sigma_inf)?;
     let limits = match plant.limits.is_active() {
         false => None,
@@ -343,6 +359,14 @@ fn entry(
 /// metrics.csv: header and one row per controller. Settling times that did not settle within
 /// the horizon are `inf`; cells that do not apply are empty.
 fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<String>>) {
+    let noisy = entries.iter().any(|e| e.noise.is_some());
+    let rows = entries.iter().map(|e| metrics_row(e, noisy)).collect();
+    (metrics_header(plant, noisy), rows)
+}
+
+/// The columns of metrics.csv: the noise columns with `--noise`, the limit columns with
+/// limits.
+fn metrics_header(plant: &Plant, noisy: bool) -> Vec<String> {
     let mut h: Vec<String> = [
         "controller",
         "kind",
@@ -366,7 +390,6 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
         ]
         .map(String::from),
     );
-    let noisy = entries.iter().any(|e| e.noise.is_some());
     if noisy {
         h.extend(["trace_cov_empirical", "trace_cov_expected", "noise_seed", "noise_runs"].map(String::from));
     }
@@ -385,106 +408,65 @@ fn metrics_table(plant: &Plant, entries: &[Entry]) -> (Vec<String>, Vec<Vec<Stri
             h.push("fraction_outside_limits".into());
         }
     }
-    let rows = entries
-        .iter()
-        .map(|e| {
-            let m = &e.metrics;
-            let (alpha, lambda, spec) = match &e.controller {
-                Controller::Ngd(d) => (
-                    format::shortest(d.params.alpha),
-                    format::shortest(d.params.lambda),
-                    String::new(),
-                ),
-                Controller::Lqr(c) => (String::new(), String::new(), c.spec.to_string()),
-            };
-            let mut r = vec![
-                e.label.clone(),
-                e.kind().into(),
-                alpha,
-                lambda,
-                spec,
-                format::shortest(m.spectral_radius),
-            ];
-            r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), format::shortest)));
-            r.extend(m.peak_abs_state.iter().map(|x| format::shortest(*x)));
-            r.extend(m.peak_abs_input.iter().map(|x| format::shortest(*x)));
-            r.push(format::shortest(m.control_energy));
-            r.push(format::shortest(m.quadratic_cost));
-            r.push(format::shortest(m.trace_stationary_covariance));
-            r.push(e.trace_sigma_design().map_or(String::new(), format::shortest));
-            if let Some(n) = &e.noise {
-                r.extend([
-                    format::shortest(n.trace),
-                    format::shortest(n.expected_trace),
-                    n.options.seed.to_string(),
-                    n.options.runs.to_string(),
-                ]);
-            }
-            if let Some(l) = &e.limits {
-                r.extend(
-                    l.input_ratios
-                        .iter()
-                        .chain(&l.state_ratios)
-                        .flatten()
-                        .map(|x| format::shortest(*x)),
-                );
-                r.push(l.violates.to_string());
-                r.push(l.violations.join("; "));
-                if noisy {
-                    r.push(format::optional(l.noise_fraction_outside));
-                }
-            }
-            r
-        })
-        .collect();
-    (h, rows)
+    h
 }
 
-fn summary_json(
-    plant: &Plant,
-    args: &CompareArgs,
-    cost_spec: &WeightSpec,
-    cost: &LqrWeights,
-    entries: &[Entry],
-) -> Value {
-    let controllers = entries
-        .iter()
-        .map(|e| {
-            let m = &e.metrics;
-            CompareControllerReport {
-                label: &e.label,
-                kind: e.kind(),
-                folder: &e.label,
-                gain: e.k(),
-                metrics: CompareMetricsReport {
-                    spectral_radius: m.spectral_radius,
-                    settling_time: &m.settling_time,
-                    peak_abs_state: &m.peak_abs_state,
-                    peak_abs_input: &m.peak_abs_input,
-                    control_energy: m.control_energy,
-                    quadratic_cost: m.quadratic_cost,
-                    trace_sigma_inf: m.trace_stationary_covariance,
-                    trace_sigma_design: e.trace_sigma_design(),
-                },
-                kind_parameters: match &e.controller {
-                    Controller::Ngd(d) => CompareControllerKind::Ngd {
-                        alpha: d.params.alpha,
-                        lambda: d.params.lambda,
-                    },
-                    Controller::Lqr(c) => CompareControllerKind::Lqr {
-                        lqr_weights: c.spec.to_string(),
-                        dare: c.design.solution.stats(),
-                    },
-                },
-                limits: e.limits.as_ref(),
-                noise: e.noise.as_ref().map(|n| CompareNoiseReport {
-                    trace_cov_empirical: n.trace,
-                    trace_cov_expected: n.expected_trace,
-                    covariance_empirical: &n.covariance,
-                }),
-            }
-        })
-        .collect();
+/// One controller's row of metrics.csv (`noisy`: whether the table has the noise columns).
+fn metrics_row(e: &Entry, noisy: bool) -> Vec<String> {
+    let m = &e.metrics;
+    let (alpha, lambda, spec) = match &e.controller {
+        Controller::Ngd(d) => (
+            format::shortest(d.params.alpha),
+            format::shortest(d.params.lambda),
+            String::new(),
+        ),
+        Controller::Lqr(c) => (String::new(), String::new(), c.spec.to_string()),
+    };
+    let mut r = vec![
+        e.label.clone(),
+        e.kind().into(),
+        alpha,
+        lambda,
+        spec,
+        format::shortest(m.spectral_radius),
+    ];
+    r.extend(m.settling_time.iter().map(|t| t.map_or("inf".into(), format::shortest)));
+    r.extend(m.peak_abs_state.iter().map(|x| format::shortest(*x)));
+    r.extend(m.peak_abs_input.iter().map(|x| format::shortest(*x)));
+    r.push(format::shortest(m.control_energy));
+    r.push(format::shortest(m.quadratic_cost));
+    r.push(format::shortest(m.trace_stationary_covariance));
+    r.push(e.trace_sigma_design().map_or(String::new(), format::shortest));
+    if let Some(n) = &e.noise {
+        r.extend([
+            format::shortest(n.trace),
+            format::shortest(n.expected_trace),
+            n.options.seed.to_string(),
+            n.options.runs.to_string(),
+        ]);
+    }
+    if let Some(l) = &e.limits {
+        r.extend(
+            l.input_ratios
+                .iter()
+                .chain(&l.state_ratios)
+                .flatten()
+                .map(|x| format::shortest(*x)),
+        );
+        r.push(l.violates.to_string());
+        r.push(l.violations.join("; "));
+        if noisy {
+            r.push(format::optional(l.noise_fraction_outside));
+        }
+    }
+    r
+}
+
+/// compare's summary.json: the setup (plant, trajectory, cost, noise, limits) and one
+/// report per controller.
+fn summary_json(run: &CompareRun, entries: &[Entry]) -> Value {
+    let plant = &run.plant;
+    let controllers = entries.iter().map(controller_report).collect();
     let noise = entries
         .iter()
         .find_map(|e| e.noise.as_ref())
@@ -503,16 +485,53 @@ fn summary_json(
         sign_convention: SIGN_CONVENTION,
         plant: PlantReport::new(plant),
         trajectory: TrajectoryReport {
-            steps: args.common.steps,
+            steps: run.output.steps,
             sample_time: plant.sample_time,
             x0: &plant.x0[0],
         },
-        cost: WeightsReport::new(cost_spec, cost),
+        cost: WeightsReport::new(&run.cost_spec, &run.cost),
         settling_fraction: metrics::SETTLING_FRACTION,
         noise,
         controllers,
         limits: LimitsReport::of(plant),
     })
+}
+
+/// One controller of summary.json: its gain, metrics, parameters, limit use and noise.
+fn controller_report(e: &Entry) -> CompareControllerReport<'_> {
+    let m = &e.metrics;
+    CompareControllerReport {
+        label: &e.label,
+        kind: e.kind(),
+        folder: &e.label,
+        gain: e.k(),
+        metrics: CompareMetricsReport {
+            spectral_radius: m.spectral_radius,
+            settling_time: &m.settling_time,
+            peak_abs_state: &m.peak_abs_state,
+            peak_abs_input: &m.peak_abs_input,
+            control_energy: m.control_energy,
+            quadratic_cost: m.quadratic_cost,
+            trace_sigma_inf: m.trace_stationary_covariance,
+            trace_sigma_design: e.trace_sigma_design(),
+        },
+        kind_parameters: match &e.controller {
+            Controller::Ngd(d) => CompareControllerKind::Ngd {
+                alpha: d.params.alpha,
+                lambda: d.params.lambda,
+            },
+            Controller::Lqr(c) => CompareControllerKind::Lqr {
+                lqr_weights: c.spec.to_string(),
+                dare: c.design.solution.stats(),
+            },
+        },
+        limits: e.limits.as_ref(),
+        noise: e.noise.as_ref().map(|n| CompareNoiseReport {
+            trace_cov_empirical: n.trace,
+            trace_cov_expected: n.expected_trace,
+            covariance_empirical: &n.covariance,
+        }),
+    }
 }
 
 fn unit(u: &str) -> String {
@@ -523,10 +542,57 @@ fn unit(u: &str) -> String {
     }
 }
 
-/// The metrics as a table with one column per controller.
-fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[Entry], root: &Path) -> String {
-    let horizon = args.common.steps as f64 * plant.sample_time;
-    let mut rows: Vec<(String, Vec<String>)> = Vec::new();
+/// A labelled row of the text table: one cell per controller.
+type TextRow = (String, Vec<String>);
+
+/// The metrics as a table with one column per controller, between the setup lines and the
+/// notes on limits.
+fn text(run: &CompareRun, entries: &[Entry], root: &Path) -> String {
+    let plant = &run.plant;
+    let horizon = run.output.steps as f64 * plant.sample_time;
+    let mut t = format!(
+        "compare: {} ({}), x0 = {:?}, {} steps ({} s), lambda = {}\n",
+        plant.name,
+        plant.origin,
+        plant.x0[0].as_slice(),
+        run.output.steps,
+        format::sig_trim(horizon),
+        run.lambda
+    );
+    if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {
+        t += &format!(
+            "noise: {} runs from x[0] = 0, seed {}, covariance over k = {}..={} of each run\n",
+            n.options.runs, n.options.seed, n.window_start, n.options.steps
+        );
+    }
+    if let Some(l) = super::limit_args::describe(plant) {
+        t += &l;
+        t.push('\n');
+    }
+    t += &table(entries, &text_rows(run, entries, horizon));
+    for e in entries {
+        if let Some(l) = e.limits.as_ref().filter(|l| l.violates) {
+            t += &format!("{} violates {}\n", e.label, l.violations.join(", "));
+        }
+    }
+    if entries
+        .iter()
+        .any(|e| e.limits.as_ref().is_some_and(|l| l.noise_fraction_outside.is_some()))
+    {
+        t += "samples outside the limits (noise): over every run and k = 0..=N, outside the noise-free guarantee\n";
+    }
+    t += &format!(
+        "wrote {} (metrics.csv, trajectories.csv, summary.json, one folder per controller)\n",
+        root.display()
+    );
+    t
+}
+
+/// The rows of the text table (`horizon`: the simulated time in seconds, printed for a state
+/// that did not settle).
+fn text_rows(run: &CompareRun, entries: &[Entry], horizon: f64) -> Vec<TextRow> {
+    let plant = &run.plant;
+    let mut rows: Vec<TextRow> = Vec::new();
     let col = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     rows.push((
         "spectral radius rho(A+BK)".into(),
@@ -556,7 +622,7 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
         col(&|e| format::sig(e.metrics.control_energy)),
     ));
     rows.push((
-        format!("cost sum x'Qx + u'Ru ({cost_spec})"),
+        format!("cost sum x'Qx + u'Ru ({})", run.cost_spec),
         col(&|e| format::sig(e.metrics.quadratic_cost)),
     ));
     rows.push((
@@ -577,6 +643,12 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
             col(&|e| e.noise.as_ref().map_or("-".into(), |n| format::sig(n.expected_trace))),
         ));
     }
+    rows
+}
+
+/// The table laid out: a header line of the controllers' labels, then each row's label
+/// left-aligned and its cells right-aligned in columns of one width.
+fn table(entries: &[Entry], rows: &[TextRow]) -> String {
     let lw = rows.iter().map(|(l, _)| l.chars().count()).max().unwrap_or(0);
     let cw = entries
         .iter()
@@ -584,59 +656,25 @@ fn text(plant: &Plant, args: &CompareArgs, cost_spec: &WeightSpec, entries: &[En
         .chain(rows.iter().flat_map(|(_, v)| v.iter().map(|s| s.chars().count())))
         .max()
         .unwrap_or(0);
-    let mut t = format!(
-        "compare: {} ({}), x0 = {:?}, {} steps ({} s), lambda = {}\n",
-        plant.name,
-        plant.origin,
-        plant.x0[0].as_slice(),
-        args.common.steps,
-        format::sig_trim(horizon),
-        args.lambda
-    );
-    if let Some(n) = entries.iter().find_map(|e| e.noise.as_ref()) {
-        t += &format!(
-            "noise: {} runs from x[0] = 0, seed {}, covariance over k = {}..={} of each run\n",
-            n.options.runs, n.options.seed, n.window_start, n.options.steps
-        );
-    }
-    if let Some(l) = super::limit_args::describe(plant) {
-        t += &l;
-        t.push('\n');
-    }
-    t += &format!("{:lw$}", "");
+    let mut t = format!("{:lw$}", "");
     for e in entries {
         t += &format!("  {:>cw$}", e.label);
     }
     t.push('\n');
-    for (label, vals) in &rows {
+    for (label, vals) in rows {
         t += &format!("{label}{}", " ".repeat(lw - label.chars().count()));
         for v in vals {
             t += &format!("  {}{v}", " ".repeat(cw - v.chars().count()));
         }
         t.push('\n');
     }
-    for e in entries {
-        if let Some(l) = e.limits.as_ref().filter(|l| l.violates) {
-            t += &format!("{} violates {}\n", e.label, l.violations.join(", "));
-        }
-    }
-    if entries
-        .iter()
-        .any(|e| e.limits.as_ref().is_some_and(|l| l.noise_fraction_outside.is_some()))
-    {
-        t += "samples outside the limits (noise): over every run and k = 0..=N, outside the noise-free guarantee\n";
-    }
-    t += &format!(
-        "wrote {} (metrics.csv, trajectories.csv, summary.json, one folder per controller)\n",
-        root.display()
-    );
     t
 }
 
 /// The text rows of the limits: peak/limit of each limited input and state over the
 /// noise-free responses from the x0 set, whether the controller stays within every limit,
 /// and with `--noise` the fraction of noisy samples outside them.
-fn limit_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<(String, Vec<String>)>) {
+fn limit_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
     if !plant.limits.is_active() {
         return;
     }

@@ -10,7 +10,6 @@ use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::report::{ControllerReport, NgdReport};
 use clap::Args;
-use std::path::PathBuf;
 
 /// `--solver`, shared by `design`, `sweep`, `certify` and `compare`.
 #[derive(Debug, Clone, Copy, Args)]
@@ -65,23 +64,21 @@ pub fn shows_progress(common: &Common) -> bool {
     std::io::stderr().is_terminal() && !common.quiet && !matches!(common.format, super::Format::Json)
 }
 
-/// out/<plant>/ngd-alpha-<α>[-lambda-<λ>]/.
-pub fn default_dir(plant: &Plant, p: NgdParams) -> PathBuf {
+/// The folder of a design, `ngd-alpha-<α>[-lambda-<λ>]` (λ only when not the default); also
+/// its label in figures and in compare's tables.
+pub fn folder_name(p: NgdParams) -> String {
     let mut name = format!("ngd-alpha-{}", crate::format::shortest(p.alpha));
     if p.lambda != ngd::DEFAULT_LAMBDA {
         name += &format!("-lambda-{}", crate::format::shortest(p.lambda));
     }
-    PathBuf::from("out").join(&plant.name).join(name)
+    name
 }
 
 /// Files and summary fields of an NGD design.
 pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerResult<'a> {
     ControllerResult {
         plant,
-        label: default_dir(plant, d.params)
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        label: folder_name(d.params),
         contraction_radius: Some(d.params.lambda.sqrt()),
         k: &d.k,
         eigenvalues: &d.eigenvalues,
@@ -101,7 +98,6 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
 /// The human-readable report of a certified design.
 pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     let c = &d.certificate;
-    let last = d.attempts.last();
     let mut s = format!(
         "NGD design: {} ({}), alpha = {}, lambda = {}\n",
         plant.name, plant.origin, d.params.alpha, d.params.lambda
@@ -135,41 +131,48 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     if let Some(l) = &c.limits {
         s += &limits_text(plant, l);
     }
-    if let Some(a) = last {
-        s += &match &a.settings {
-            ngd::Step::Construction(con) => format!(
-                "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
-                con.method,
-                match con.poles.is_empty() {
-                    true => String::new(),
-                    false => format!(
-                        " at poles {}",
-                        outputs::eigen_list(
-                            &con.poles
-                                .iter()
-                                .map(|&p| nalgebra::Complex::new(p, 0.0))
-                                .collect::<Vec<_>>()
-                        )
-                    ),
-                },
-                if con.balanced { ", built in balanced units" } else { "" },
-                a.solve_time * 1e3
-            ),
-            ngd::Step::Solver(cfg) => format!(
-                "solver: {} ({}), {}, {} iterations, {:.1} ms",
-                cfg.solver.name(),
-                cfg.label,
-                a.status,
-                a.iterations,
-                a.solve_time * 1e3
-            ),
-        };
-        if d.attempts.len() > 1 {
-            s += &format!(" (attempt {} of the retry sequence)", d.attempts.len());
-        }
-        s.push('\n');
+    if let Some(a) = d.attempts.last() {
+        s += &method_line(a, d.attempts.len());
     }
     s += &format!("wrote {}\n", dir.display());
+    s
+}
+
+/// What produced the point: the construction (its poles) or the solver (its status and
+/// iterations), its time, and which attempt of the retry sequence (of `attempts`) it was.
+fn method_line(a: &ngd::Attempt, attempts: usize) -> String {
+    let mut s = match &a.settings {
+        ngd::Step::Construction(con) => format!(
+            "method: {}{} (no solver; docs/theory.md (c)){}, {:.1} ms",
+            con.method,
+            match con.poles.is_empty() {
+                true => String::new(),
+                false => format!(
+                    " at poles {}",
+                    outputs::eigen_list(
+                        &con.poles
+                            .iter()
+                            .map(|&p| nalgebra::Complex::new(p, 0.0))
+                            .collect::<Vec<_>>()
+                    )
+                ),
+            },
+            if con.balanced { ", built in balanced units" } else { "" },
+            a.solve_time * 1e3
+        ),
+        ngd::Step::Solver(cfg) => format!(
+            "solver: {} ({}), {}, {} iterations, {:.1} ms",
+            cfg.solver.name(),
+            cfg.label,
+            a.status,
+            a.iterations,
+            a.solve_time * 1e3
+        ),
+    };
+    if attempts > 1 {
+        s += &format!(" (attempt {attempts} of the retry sequence)");
+    }
+    s.push('\n');
     s
 }
 
@@ -213,7 +216,6 @@ fn limits_text(plant: &Plant, l: &LimitCertificate) -> String {
     for ch in checks() {
         s += &check_line(ch, width);
     }
-    let unit = |u: &String| if u.is_empty() { String::new() } else { format!(" {u}") };
     let peaks = plant
         .inputs
         .iter()
@@ -231,7 +233,7 @@ fn limits_text(plant: &Plant, l: &LimitCertificate) -> String {
             s += &format!(
                 "  peak |{name}| = {}{} = {} of its limit (noise-free, over the x0 set)\n",
                 crate::format::sig_trim(*peak),
-                unit(u),
+                outputs::unit_suffix(u),
                 crate::format::sig_trim(*r)
             );
         }

@@ -133,8 +133,30 @@ fn with_units(names: &[String], units: &[String]) -> String {
         .join(", ")
 }
 
+/// `plant check`'s report: the plant's structure, its open-loop modes, controllability,
+/// noise, limits and warnings.
 fn check_text(p: &Plant, r: &Analysis) -> String {
-    let c = &r.controllability;
+    let mut s = structure_text(p);
+    s += &modes_text(p, r);
+    s += &controllability_text(p, r);
+    s += &noise_text(p, r);
+    if let Some(l) = super::limit_args::describe(p) {
+        s += &l;
+        s.push('\n');
+    }
+    if r.warnings.is_empty() {
+        s += "warnings: none\n";
+    } else {
+        s += "warnings:\n";
+        for w in &r.warnings {
+            s += &format!("  {w}\n");
+        }
+    }
+    s
+}
+
+/// Name, origin and description; time domain and sample time; states and inputs.
+fn structure_text(p: &Plant) -> String {
     let (n, m) = (p.n(), p.m());
     let mut s = format!("plant {} ({}): valid\n", p.name, p.origin);
     if let Some(d) = &p.description {
@@ -155,21 +177,32 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         }
     }
     s += &format!(
-        "  n = {n} state{}: {}\n",
-        if n == 1 { "" } else { "s" },
+        "  n = {}: {}\n",
+        count(n, "state"),
         with_units(&p.states, &p.state_units)
     );
     s += &format!(
-        "  m = {m} input{}: {}\n",
-        if m == 1 { "" } else { "s" },
+        "  m = {}: {}\n",
+        count(m, "input"),
         with_units(&p.inputs, &p.input_units)
     );
+    s
+}
+
+/// `1 state`, `4 states`.
+fn count(k: usize, noun: &str) -> String {
+    format!("{k} {noun}{}", if k == 1 { "" } else { "s" })
+}
+
+/// The open-loop eigenvalues with |z|, class and PBH margin, the continuous-time ones, and
+/// the counts by class.
+fn modes_text(p: &Plant, r: &Analysis) -> String {
     let what = if p.discretisation.is_some() {
         "Ad = e^(A Ts)"
     } else {
         "A"
     };
-    s += &format!("open-loop eigenvalues of {what} (PBH margin: sigma_min([A - zI, B]) / max(1, ||[A B]||), uncontrollable at <= {:.0e}):\n", linalg::PBH_TOL);
+    let mut s = format!("open-loop eigenvalues of {what} (PBH margin: sigma_min([A - zI, B]) / max(1, ||[A B]||), uncontrollable at <= {:.0e}):\n", linalg::PBH_TOL);
     let cw = r
         .eigenvalues
         .iter()
@@ -181,7 +214,7 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         "  {:<cw$}  {:>10}  {:<8}  {:>10}\n",
         "eigenvalue", "|z|", "class", "PBH margin"
     );
-    for mode in &c.modes {
+    for mode in &r.controllability.modes {
         let z = mode.eigenvalue;
         s += &format!(
             "  {:<cw$}  {:>10.6}  {:<8}  {:>10.2e}\n",
@@ -204,7 +237,15 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
         r.count(ModeClass::Marginal),
         r.count(ModeClass::Stable)
     );
-    s += "controllability:\n";
+    s
+}
+
+/// The controllability matrix's rank and condition, PBH on the modes that need control, and
+/// the verdict.
+fn controllability_text(p: &Plant, r: &Analysis) -> String {
+    let c = &r.controllability;
+    let n = p.n();
+    let mut s = String::from("controllability:\n");
     match (&c.singular_values, c.rank) {
         (Some(sv), Some(rank)) => {
             s += &format!(
@@ -233,8 +274,13 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
     } else {
         "  stabilizable, not controllable (see warnings)\n"
     };
+    s
+}
+
+/// The noise covariance's spectrum (and the continuous-time intensity's).
+fn noise_text(p: &Plant, r: &Analysis) -> String {
     let (lo, hi, k) = (r.noise.min, r.noise.max, r.noise.condition);
-    s += &format!(
+    let mut s = format!(
         "noise covariance W{}: eigenvalues in [{}, {}], condition number {}\n",
         if p.discretisation.is_some() {
             " = Wd (per step)"
@@ -251,18 +297,6 @@ fn check_text(p: &Plant, r: &Analysis) -> String {
             format::sci(lo),
             format::sci(hi)
         );
-    }
-    if let Some(l) = super::limit_args::describe(p) {
-        s += &l;
-        s.push('\n');
-    }
-    if r.warnings.is_empty() {
-        s += "warnings: none\n";
-    } else {
-        s += "warnings:\n";
-        for w in &r.warnings {
-            s += &format!("  {w}\n");
-        }
     }
     s
 }
@@ -373,51 +407,72 @@ pub fn template(name: &str, n: usize, m: usize, time: TimeArg, ts: f64) -> Strin
     )
 }
 
+/// `plant new`'s arguments, checked: the template text, validated as any plant file, the
+/// plant it describes, and where it goes.
+struct NewRun {
+    path: PathBuf,
+    text: String,
+    plant: Plant,
+    force: bool,
+    report: Report,
+}
+
+impl NewRun {
+    /// Checks --sample-time, writes the template in memory and validates it. The template goes
+    /// through the same validation as any plant file, so a bad NAME or --sample-time is
+    /// refused with the plant-file rule, as a usage error.
+    fn from_args(args: NewArgs) -> Result<Self> {
+        let ts = args.sample_time;
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::Usage(format!(
+                "--sample-time: must be a finite number of seconds > 0, got {ts}"
+            )));
+        }
+        let path = args.out.unwrap_or_else(|| PathBuf::from(format!("{}.toml", args.name)));
+        let text = template(&args.name, args.states, args.inputs, args.time, ts);
+        let origin = path.display().to_string();
+        let plant = plant::parse(&text, &origin)
+            .and_then(|s| plant::validate(s, &origin))
+            .map_err(|e| match e {
+                Error::Plant { field, problem, .. } if field == "name" => Error::Usage(format!("NAME: {problem}")),
+                e => Error::Usage(format!("--sample-time {ts}: the template does not validate: {e}")),
+            })?;
+        Ok(NewRun {
+            path,
+            text,
+            plant,
+            force: args.force,
+            report: args.report,
+        })
+    }
+}
+
 fn new(args: NewArgs) -> Result<()> {
-    let ts = args.sample_time;
-    if !(ts.is_finite() && ts > 0.0) {
-        return Err(Error::Usage(format!(
-            "--sample-time: must be a finite number of seconds > 0, got {ts}"
-        )));
+    let run = NewRun::from_args(args)?;
+    let (path, plant) = (&run.path, &run.plant);
+    if path.exists() && !run.force {
+        return Err(Error::output(path, "exists; pass --force to overwrite it"));
     }
-    let path = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.toml", args.name)));
-    let text = template(&args.name, args.states, args.inputs, args.time, ts);
-    // The template goes through the same validation as any plant file, so a bad NAME or
-    // --sample-time is refused with the plant-file rule, as a usage error.
+    write_file(path, &run.text)?;
     let origin = path.display().to_string();
-    let plant = plant::parse(&text, &origin)
-        .and_then(|s| plant::validate(s, &origin))
-        .map_err(|e| match e {
-            Error::Plant { field, problem, .. } if field == "name" => Error::Usage(format!("NAME: {problem}")),
-            e => Error::Usage(format!("--sample-time {ts}: the template does not validate: {e}")),
-        })?;
-    if path.exists() && !args.force {
-        return Err(Error::output(&path, "exists; pass --force to overwrite it"));
-    }
-    write_file(&path, &text)?;
     let report = PlantNewReport {
         envelope: Envelope::new("plant new"),
         file: &origin,
         name: &plant.name,
-        time: TimeDomain::of(&plant),
+        time: TimeDomain::of(plant),
         n: plant.n(),
         m: plant.m(),
         sample_time: plant.sample_time,
     };
-    args.report.print(&report, || {
+    run.report.print(&report, || {
         format!(
-            "wrote {origin}: a {}-time template with {} state{} and {} input{} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
+            "wrote {origin}: a {}-time template with {} and {} (placeholder matrices); edit A, B and W, then run: ngdctl plant check {origin}\n",
             match report.time {
                 TimeDomain::Continuous => "continuous",
                 TimeDomain::Discrete => "discrete",
             },
-            plant.n(),
-            if plant.n() == 1 { "" } else { "s" },
-            plant.m(),
-            if plant.m() == 1 { "" } else { "s" },
+            count(plant.n(), "state"),
+            count(plant.m(), "input"),
         )
     })
 }
