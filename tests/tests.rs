@@ -30,6 +30,7 @@ mod layers;
 mod limits;
 mod limits_oracle;
 mod lqr_oracle;
+mod progress;
 mod properties;
 mod recovery;
 mod strings;

@@ -14,6 +14,7 @@ pub mod certificate;
 pub mod construction;
 pub mod limited;
 pub mod polish;
+pub mod progress;
 pub mod recovery;
 pub mod sdp;
 pub mod solve;
@@ -139,9 +140,11 @@ pub struct DesignOptions {
     /// ngd-ipm's iteration limit, when not its default (200); for tests that make its step
     /// fail.
     pub ipm_max_iter: Option<u32>,
-    /// Show ngd-ipm's progress on stderr (step label, iteration, residuals, gap, elapsed
-    /// time) once a solve has run for [`PROGRESS_AFTER`]; drawn only when stderr is a
-    /// terminal. Default false (the CLI sets it unless --quiet or --format json).
+    /// Show each solver step's progress on stderr ([`progress::Progress`]: solver, step
+    /// label, iteration, residuals, gap, elapsed time) once it has run for
+    /// [`PROGRESS_AFTER`], for Clarabel's and ngd-ipm's steps and the relaxation solves of
+    /// the minimal λ; drawn only when stderr is a terminal. Default false (the CLI sets it
+    /// unless --quiet or --format json).
     pub progress: bool,
 }
 

@@ -3,11 +3,12 @@
 //! judging each point with [`super::certify`].
 
 use super::attempt::{Attempt, SolverChoice, SolverConfig, Status};
+use super::progress::Progress;
 use super::recovery::Scaling;
 use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
 use crate::error::{Error, Result};
 use crate::plant::Plant;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver};
+use clarabel::solver::{DefaultInfo, DefaultSettings, DefaultSolver, IPSolver};
 use nalgebra::DMatrix;
 use std::time::Instant;
 
@@ -58,7 +59,8 @@ fn plant_point(
 type StepData = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
 
 /// Builds Theorem 1 (with `limits` in the plant's units, mapped to the balanced ones when
-/// `scaling` is given) on the step's data and runs Clarabel with the step's settings.
+/// `scaling` is given) on the step's data and runs Clarabel with the step's settings,
+/// showing its progress under the step's label when [`DesignOptions::progress`] is set.
 #[allow(clippy::too_many_arguments)]
 fn clarabel_solve(
     plant: &Plant,
@@ -107,7 +109,15 @@ fn clarabel_solve(
         // Clarabel logs to stdout by default; stdout is reserved for results.
         clarabel::io::ConfigurablePrintTarget::print_to_stream(&mut solver, Box::new(std::io::stderr()));
     }
+    // Clarabel's own log already shows the iterations with `verbose`.
+    let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", cfg.label);
+    let report = progress.clone();
+    solver.set_termination_callback(move |info: &DefaultInfo<f64>| {
+        report.update(info.iterations, info.res_primal, info.res_dual, info.gap_abs);
+        false // never stops the solve
+    });
     solver.solve();
+    progress.finish();
     Ok((solver, data, abw))
 }
 
@@ -181,24 +191,11 @@ pub fn solve_ipm(
         static_reg: cfg.static_regularization_constant,
         ..ngd_ipm::Settings::default()
     };
-    let bar = opts.progress.then(|| {
-        let b = indicatif::ProgressBar::new_spinner();
-        b.set_style(indicatif::ProgressStyle::with_template("{msg}").expect("a valid template"));
-        b
-    });
-    let mut report = |it: &ngd_ipm::Iteration| {
-        let elapsed = t0.elapsed().as_secs_f64();
-        if let (Some(b), true) = (&bar, elapsed >= super::PROGRESS_AFTER) {
-            b.set_message(format!(
-                "ngd-ipm ({}): iteration {}, primal residual {:.1e}, dual residual {:.1e}, gap {:.1e}, {elapsed:.1} s",
-                cfg.label, it.iteration, it.primal_residual, it.dual_residual, it.gap
-            ));
-        }
-    };
+    let progress = Progress::new(opts.progress, "ngd-ipm", cfg.label);
+    let mut report =
+        |it: &ngd_ipm::Iteration| progress.update(it.iteration, it.primal_residual, it.dual_residual, it.gap);
     let sol = ngd_ipm::solve_with_progress(&problem, &settings, &mut report);
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    progress.finish();
     let status = Status::from(sol.status);
     let point = sol.point.filter(|_| status.has_point()).map(|p| match p.m {
         Some(m) => Variables {
