@@ -11,6 +11,11 @@ accuracy files target/bench-accuracy/*.json the benches write); `--run-rust` run
 `cargo bench` first, in this same invocation. Peak memory of the n = 32 design is measured
 here with /usr/bin/time -v on the release binary (built by `cargo build --release`).
 
+`--ipm` (issue 19) prints only the solver table instead: `ngdctl design --solver ipm` against
+`--solver clarabel` (the CLI, both formulations) and CVXPY + Clarabel, interleaved per
+repetition on the bundled plant and bench/problems' n = 4 ... 32, with the solver that
+produced each certified design (read from summary.json).
+
 `--make-plants` regenerates the committed problems (bench/problems/ngd_random_n*.toml and
 bench/problems/lqr_random.json) from the seed; the output is deterministic.
 """
@@ -257,6 +262,73 @@ def run_ngd_peer(plants, reps_for, interleave_from):
     return rows
 
 
+def cli_solver_design(plant_path, formulation, solver):
+    """`ngdctl design --solver SOLVER` on a plant file (None: the bundled plant): wall time
+    of the whole command, and from its summary.json the solver of the attempt that produced
+    the certified design, the number of attempts and that attempt's iterations."""
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "o")
+        args = [BINARY, "design", *([plant_path] if plant_path else []), "--alpha", str(ALPHA),
+                "--lambda", str(LAMBDA), "--formulation", formulation, "--solver", solver, "--out", out, "-q"]
+        t0 = time.perf_counter()
+        subprocess.run(args, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        with open(os.path.join(out, "summary.json")) as fh:
+            attempts = json.load(fh)["solver"]["attempts"]
+    last = attempts[-1]
+    return wall, {"produced_by": last["settings"]["solver"], "attempts": len(attempts), "iterations": last["iterations"]}
+
+
+def run_ipm_table(plants, reps_for):
+    """Per repetition: CVXPY + Clarabel (full Theorem 1), then `ngdctl design` with ngd-ipm
+    and with Clarabel in both formulations, the order rotated each repetition, so that load
+    changes hit every column. Medians per (plant, formulation)."""
+    rows = []
+    for name, A, B, W in plants:
+        n = A.shape[0]
+        plant_path = None if name == "qube_servo2" else os.path.join(PLANT_DIR, f"ngd_{name}.toml")
+        reps = reps_for(n)
+        runs = [(f, s) for f in ("full", "reduced") for s in ("ipm", "clarabel")]
+        t = {k: [] for k in runs}
+        info = {}
+        cvx = []
+        for rep in range(reps):
+            cvx.append(cvxpy_design(A, B, W, ALPHA, LAMBDA))
+            k = rep % len(runs)
+            for key in runs[k:] + runs[:k]:
+                wall, info[key] = cli_solver_design(plant_path, *key)
+                t[key].append(wall)
+        c = cvx[-1]["cert"]
+        for form in ("full", "reduced"):
+            ipm, cla = statistics.median(t[(form, "ipm")]), statistics.median(t[(form, "clarabel")])
+            row = {"problem": name, "n": n, "formulation": form, "reps": reps, "ipm": ipm, "clarabel": cla,
+                   "cvxpy": statistics.median(r["total"] for r in cvx), "cvxpy_passed": bool(c and c["passed"]),
+                   "ipm_info": info[(form, "ipm")], "clarabel_info": info[(form, "clarabel")],
+                   "runs": {"ipm": t[(form, "ipm")], "clarabel": t[(form, "clarabel")], "cvxpy": [r["total"] for r in cvx]}}
+            rows.append(row)
+            print(f"  {name:<12} n={n:<3} {form:<7} ipm {fmt_t(ipm):>10}  clarabel {fmt_t(cla):>10}  "
+                  f"cvxpy {fmt_t(row['cvxpy']):>10}  over {reps} (ipm: {info[(form, 'ipm')]}, clarabel: {info[(form, 'clarabel')]})",
+                  flush=True)
+    return rows
+
+
+def print_ipm_table(rows):
+    hdr = ("| problem | formulation | `--solver ipm` | `--solver clarabel` | CVXPY + Clarabel | Clarabel / ipm "
+           "| CVXPY / ipm | ipm design by | iterations ipm / Clarabel |")
+    print(hdr)
+    print("|---|---|---:|---:|---:|---:|---:|---|---|")
+    for r in rows:
+        by = r["ipm_info"]["produced_by"]
+        by = "ngd-ipm alone" if by == "ipm" and r["ipm_info"]["attempts"] == 1 else f"{by} (attempt {r['ipm_info']['attempts']})"
+        cvx = fmt_t(r["cvxpy"]) + ("" if r["cvxpy_passed"] else " (no certified point)")
+        print(f"| {r['problem']} (n={r['n']}) | {r['formulation']} | {fmt_t(r['ipm'])} | {fmt_t(r['clarabel'])} | {cvx} "
+              f"| {r['clarabel'] / r['ipm']:.1f}x | {r['cvxpy'] / r['ipm']:.1f}x | {by} "
+              f"| {r['ipm_info']['iterations']} / {r['clarabel_info']['iterations']} |")
+    print("\nwall time of the whole `ngdctl design` command (plant check, solve, polish, certificate, simulation, "
+          "files; -q), median over the repetitions; CVXPY + Clarabel: Theorem 1 (full) built and solved with "
+          "ngdctl's retry sequence, in this process. alpha = 0.01, lambda = 0.99.")
+
+
 def run_sweep_peer(reps):
     """1000-point α sweep through CVXPY with α a Parameter (DPP: canonicalised once),
     one process, sequential: what a CVXPY user would write."""
@@ -438,8 +510,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--make-plants", action="store_true", help="regenerate the committed problems and exit")
     ap.add_argument("--run-rust", action="store_true", help="run `cargo bench --bench ngd --bench lqr` first")
-    ap.add_argument("--quick", action="store_true", help="fewer repetitions, skip n = 32 and the sweep")
-    ap.add_argument("--max-n", type=int, default=32, help="largest random NGD plant (default 32)")
+    ap.add_argument("--quick", action="store_true",
+                    help="fewer repetitions, skip the sweep and (unless --max-n is given) n = 32")
+    ap.add_argument("--max-n", type=int, help="largest random NGD plant (default 32)")
+    ap.add_argument("--ipm", action="store_true",
+                    help="only the solver table: `ngdctl design --solver ipm` vs `--solver clarabel` vs CVXPY, interleaved")
     ap.add_argument("--no-sweep", action="store_true")
     ap.add_argument("--no-memory", action="store_true")
     ap.add_argument("--interleave-from", type=int, default=16,
@@ -451,8 +526,9 @@ def main():
     if args.make_plants:
         make_plants()
         return 0
+    if args.max_n is None:
+        args.max_n = 24 if args.quick else 32
     if args.quick:
-        args.max_n = min(args.max_n, 24)
         args.no_sweep = True
     if args.run_rust:
         subprocess.run(["cargo", "bench", "--bench", "ngd", "--bench", "lqr"], cwd=ROOT, check=True)
@@ -467,6 +543,18 @@ def main():
         r = 21 if n <= 4 else 11 if n <= 8 else 5 if n <= 16 else 3
         return max(1, int(round(r * scale)))
 
+    if args.ipm:
+        if not os.path.exists(BINARY):
+            print(f"{BINARY} missing: cargo build --release", file=sys.stderr)
+            return 1
+        print("ngdctl design --solver ipm / --solver clarabel / CVXPY + Clarabel, interleaved:", flush=True)
+        rows = run_ipm_table(plants, reps_for)
+        print()
+        print_ipm_table(rows)
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"machine": machine_info(), "ipm_table": rows}, fh, indent=1)
+        return 0
     if args.lqr_only:
         plants, args.no_sweep, args.no_memory = [], True, True
     print("NGD through CVXPY + Clarabel (build + solve, ngdctl's retry sequence):", flush=True)
