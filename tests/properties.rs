@@ -11,11 +11,17 @@
 //! Cases: see `crate::common::proptest_config` (fixed seed; 40 designs with
 //! `NGDCTL_FULL_TESTS=1`, else 10; 200 LQR solves). A failing
 //! case prints its inputs; proptest keeps it in `tests/properties.proptest-regressions`.
+//!
+//! `NGDCTL_PROPERTIES_SOLVER=ipm` (issue 19's reliability run, opt-in) runs every NGD
+//! design with ngd-ipm first ([`SolverChoice::Ipm`]) under the same checks, and prints per
+//! case whether ngd-ipm's step alone certified it, or why not and what certified it
+//! instead; the per-family failure allowance then is not enforced (the outcomes are the
+//! measurement).
 
 use crate::support::verify;
 
 use nalgebra::DMatrix;
-use ngdctl::ngd::{self, NgdParams};
+use ngdctl::ngd::{self, NgdDesign, NgdParams, SolverChoice};
 use ngdctl::plant::{MatrixOrScalar, Plant, PlantSpec};
 use ngdctl::riccati::{self, DareOptions, LqrWeights, Method};
 use proptest::prelude::*;
@@ -149,6 +155,60 @@ fn allowed_failures(family: Family) -> usize {
 /// See [`allowed_failures`].
 const SCALED_CHAIN_FAILURES: usize = 2;
 
+/// The solver the NGD designs try first: Clarabel (the default), or ngd-ipm with
+/// `NGDCTL_PROPERTIES_SOLVER=ipm`.
+fn first_solver() -> SolverChoice {
+    match std::env::var("NGDCTL_PROPERTIES_SOLVER").as_deref() {
+        Err(_) | Ok("clarabel") => SolverChoice::Clarabel,
+        Ok("ipm") => SolverChoice::Ipm,
+        Ok(other) => panic!("NGDCTL_PROPERTIES_SOLVER: ipm or clarabel, got {other:?}"),
+    }
+}
+
+/// With ngd-ipm first, what became of its step: "ipm alone" when it certified the design
+/// by itself, else "fell back" or "exit N" with ngd-ipm's status and reason (for a failed
+/// design from a rerun of the step alone: the error does not carry the attempts).
+fn ipm_outcome(
+    p: &Plant,
+    params: NgdParams,
+    opts: &ngd::DesignOptions,
+    result: &ngdctl::error::Result<NgdDesign>,
+) -> (&'static str, String) {
+    let why = |a: &ngd::Attempt| match &a.failure {
+        Some(f) => format!("ngd-ipm {} ({f})", a.status),
+        None => format!("ngd-ipm {}", a.status),
+    };
+    match result {
+        Ok(d) if d.attempts.len() == 1 && d.attempts[0].certified == Some(true) => {
+            ("ipm alone", format!("{} iterations", d.attempts[0].iterations))
+        }
+        Ok(d) => (
+            "fell back",
+            format!(
+                "{}; certified by {}",
+                why(&d.attempts[0]),
+                d.attempts.last().unwrap().summary()
+            ),
+        ),
+        Err(e) => {
+            let cfg = &ngd::retry_sequence(SolverChoice::Ipm)[0];
+            let (mut attempt, point) = ngd::solve::solve_ipm(p, params, opts, cfg, None);
+            if let Some(v) = point {
+                attempt.failure = ngd::certify(p, params, v, None, &opts.tolerances).err();
+                attempt.failure.get_or_insert_with(|| "certified when run alone".into());
+            }
+            let code = match e.exit_code() {
+                5 => "exit 5",
+                6 => "exit 6",
+                _ => "exit 7",
+            };
+            let msg = e.to_string();
+            let msg = msg.split(" (tried:").next().unwrap_or_default();
+            (code, format!("{}; {msg}", why(&attempt)))
+        }
+    }
+}
+
 /// Every NGD design on a random stabilizable plant either ends certified, with the
 /// certificate re-verified here from Y, F, Σ, M and K alone (tests/support/verify.rs) and
 /// its gain accepted by `certify_gain` at the same α and λ (what `ngdctl certify` runs on
@@ -161,6 +221,8 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
     let mut rng = ChaCha8Rng::seed_from_u64(20261213);
     let mut failures: Vec<(String, String)> = Vec::new();
     let mut count = std::collections::BTreeMap::<String, (usize, usize)>::new();
+    let solver = first_solver();
+    let mut ipm_outcomes = std::collections::BTreeMap::<&str, Vec<String>>::new();
     for _ in 0..cases {
         let n: usize = rng.gen_range(1..=16);
         let m: usize = rng.gen_range(1..=n);
@@ -177,11 +239,17 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
         let params = NgdParams::new(alpha, lambda).unwrap();
         let opts = ngd::DesignOptions {
             max_threads: 1,
+            solver,
             ..Default::default()
         };
         let t0 = std::time::Instant::now();
         let result = ngd::design(&p, params, &opts);
         let case = format!("n = {n:2}, m = {m:2}, {family:?}, seed {seed}, α = {alpha:.3e}, λ = {lambda:.3}");
+        if solver == SolverChoice::Ipm {
+            let (class, detail) = ipm_outcome(&p, params, &opts, &result);
+            eprintln!("{case}: {class}: {detail}");
+            ipm_outcomes.entry(class).or_default().push(format!("{case}: {detail}"));
+        }
         eprintln!(
             "{case}: {} in {:.2} s",
             match &result {
@@ -227,7 +295,7 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
                     failures.push((case, msg));
                     let allowed = allowed_failures(family);
                     assert!(
-                        entry.1 <= allowed,
+                        entry.1 <= allowed || solver == SolverChoice::Ipm,
                         "{family:?}: {} feasible designs failed, {allowed} allowed: {failures:#?}",
                         entry.1
                     );
@@ -238,6 +306,15 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
     eprintln!("family: designs, feasible but not certified");
     for (family, (n, failed)) in &count {
         eprintln!("  {family:<16} {n:3} {failed:3}");
+    }
+    if solver == SolverChoice::Ipm {
+        eprintln!("ngd-ipm first, {cases} designs:");
+        for (class, cases) in &ipm_outcomes {
+            eprintln!("  {class}: {}", cases.len());
+            if *class != "ipm alone" {
+                cases.iter().for_each(|c| eprintln!("    {c}"));
+            }
+        }
     }
 }
 
