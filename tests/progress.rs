@@ -22,11 +22,17 @@ fn bench_plant(n: usize) -> String {
         .to_string()
 }
 
-fn has_script() -> bool {
-    Command::new("script")
+/// A scratch folder for a terminal run, or None (with a note) where util-linux `script`
+/// is not installed.
+fn terminal_dir() -> Option<tempfile::TempDir> {
+    let has_script = Command::new("script")
         .arg("--version")
         .output()
-        .is_ok_and(|o| o.status.success())
+        .is_ok_and(|o| o.status.success());
+    if !has_script {
+        eprintln!("skipped: util-linux `script` is not installed");
+    }
+    has_script.then(|| tempfile::tempdir().unwrap())
 }
 
 /// The text a terminal received (stderr; stdout went to `stdout`), and the exit status
@@ -125,11 +131,7 @@ fn a_pipe_gets_no_progress() {
 /// the same as off a terminal, apart from the solver's timing line.
 #[test]
 fn a_terminal_shows_clarabels_step_iteration_and_residuals() {
-    if !has_script() {
-        eprintln!("skipped: util-linux `script` is not installed");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
+    let Some(dir) = terminal_dir() else { return };
     let plant = bench_plant(16);
     let args = ["design", plant.as_str(), "--alpha", "0.01", "--out", "r"];
     let pty = run_on_terminal(dir.path(), &args, None);
@@ -152,11 +154,7 @@ fn a_terminal_shows_clarabels_step_iteration_and_residuals() {
 /// ngd-ipm's steps show theirs too (n = 32, over a second).
 #[test]
 fn a_terminal_shows_ngd_ipms_progress() {
-    if !has_script() {
-        eprintln!("skipped: util-linux `script` is not installed");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
+    let Some(dir) = terminal_dir() else { return };
     let plant = bench_plant(32);
     let args = [
         "design",
@@ -184,11 +182,7 @@ fn a_terminal_shows_ngd_ipms_progress() {
 /// seen: the bisection takes minutes at n = 16).
 #[test]
 fn a_terminal_shows_the_relaxation_solves_of_lambda_min() {
-    if !has_script() {
-        eprintln!("skipped: util-linux `script` is not installed");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
+    let Some(dir) = terminal_dir() else { return };
     let plant = bench_plant(16);
     let args = [
         "design", &plant, "--alpha", "0.01", "--u-max", "1", "--lambda", "min", "--out", "r",
@@ -202,11 +196,7 @@ fn a_terminal_shows_the_relaxation_solves_of_lambda_min() {
 /// --quiet and --format json draw nothing, even on a terminal.
 #[test]
 fn quiet_and_json_draw_nothing_on_a_terminal() {
-    if !has_script() {
-        eprintln!("skipped: util-linux `script` is not installed");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
+    let Some(dir) = terminal_dir() else { return };
     let plant = bench_plant(16);
     for (flag, out) in [("--quiet", "q"), ("--format=json", "j")] {
         let pty = run_on_terminal(
