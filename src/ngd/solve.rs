@@ -71,6 +71,9 @@ fn clarabel_solve(
     fixed_gain: Option<&DMatrix<f64>>,
     limits: Option<&sdp::LimitRows>,
 ) -> Result<(DefaultSolver<f64>, sdp::ConicData, StepData)> {
+    // From the start of the step (building the program included); not with `verbose`, where
+    // Clarabel's own log shows the iterations.
+    let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", cfg.label);
     let (abw, gain, limits) = match scaling {
         Some(s) => (
             s.apply(&plant.a, &plant.b, &plant.w),
@@ -109,8 +112,6 @@ fn clarabel_solve(
         // Clarabel logs to stdout by default; stdout is reserved for results.
         clarabel::io::ConfigurablePrintTarget::print_to_stream(&mut solver, Box::new(std::io::stderr()));
     }
-    // Clarabel's own log already shows the iterations with `verbose`.
-    let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", cfg.label);
     let report = progress.clone();
     solver.set_termination_callback(move |info: &DefaultInfo<f64>| {
         report.update(info.iterations, info.res_primal, info.res_dual, info.gap_abs);
