@@ -31,6 +31,7 @@ mod limits;
 mod limits_oracle;
 mod lqr_oracle;
 mod outputs_doc;
+mod progress;
 mod properties;
 mod recovery;
 mod strings;
