@@ -153,8 +153,8 @@ pub fn relaxation(
     Ok(Some((attempt, optimum)))
 }
 
-/// One ngd-ipm step on the plant's data (ngd-ipm balances it itself, exactly, and returns
-/// the point in the plant's units). A reduced point's M is completed by
+/// One ngd-ipm step on the plant's data and limits (ngd-ipm balances them itself, exactly,
+/// and returns the point in the plant's units). A reduced point's M is completed by
 /// [`sdp::complete_reduced`], as for Clarabel's. Not certified.
 pub fn solve_ipm(
     plant: &Plant,
@@ -174,6 +174,15 @@ pub fn solve_ipm(
         formulation: match opts.formulation {
             sdp::Formulation::Full => ngd_ipm::Formulation::Full,
             sdp::Formulation::Reduced => ngd_ipm::Formulation::Reduced,
+        },
+        // The same constraints as sdp::LimitRows::of: none unless a limit is finite.
+        limits: match plant.limits.is_active() {
+            true => ngd_ipm::Limits {
+                inputs: plant.limits.inputs.clone(),
+                states: plant.limits.states.clone(),
+                x0: plant.x0.clone(),
+            },
+            false => ngd_ipm::Limits::default(),
         },
     };
     let settings = ngd_ipm::Settings {

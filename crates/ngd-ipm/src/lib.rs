@@ -11,7 +11,7 @@ pub mod sdp;
 pub mod theorem1;
 
 pub use sdp::{Iteration, Settings, Status};
-pub use theorem1::{Formulation, Point, Problem};
+pub use theorem1::{Formulation, Limits, Point, Problem};
 
 /// The result of [`solve`].
 #[derive(Debug, Clone)]
@@ -80,7 +80,7 @@ fn solve_inner(problem: &Problem, settings: &Settings, progress: &mut dyn FnMut(
     let setup_time = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let sol = sdp::solve(&lifted.sdp, settings, progress);
-    let has_point = !sol.x.is_empty() && !matches!(sol.status, Status::PrimalInfeasible | Status::DualInfeasible);
+    let has_point = !sol.x.is_empty() && !sol.status.is_infeasible();
     Solution {
         status: sol.status,
         point: has_point.then(|| lifted.point(&sol.x)),

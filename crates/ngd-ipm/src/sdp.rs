@@ -87,6 +87,11 @@ pub enum Status {
     AlmostSolved,
     /// A certificate of primal infeasibility was found (z ⪰ 0, 𝒜*z ≈ 0, ⟨C, z⟩ < 0).
     PrimalInfeasible,
+    /// Progress stopped (step collapse, a failed factorisation or the iteration limit) and the
+    /// best certificate of primal infeasibility seen meets only the reduced tolerance
+    /// (Clarabel's AlmostPrimalInfeasible): ‖𝒜*z‖ ≤ eps_infeas_reduced·(−⟨C, z⟩), which
+    /// proves that no feasible x has ‖x‖ < (−⟨C, z⟩)/‖𝒜*z‖ (in the scaled program).
+    AlmostPrimalInfeasible,
     /// A certificate of dual infeasibility was found (𝒜x ⪰ 0, cᵀx < 0).
     DualInfeasible,
     /// The iteration limit was reached first.
@@ -95,6 +100,17 @@ pub enum Status {
     NumericalError,
     /// The problem data or the settings were rejected before any iteration.
     InvalidInput,
+}
+
+impl Status {
+    /// Whether the status is a (full or reduced accuracy) infeasibility certificate, which
+    /// comes without a point.
+    pub fn is_infeasible(self) -> bool {
+        matches!(
+            self,
+            Status::PrimalInfeasible | Status::AlmostPrimalInfeasible | Status::DualInfeasible
+        )
+    }
 }
 
 /// Stopping rules and limits; [`Settings::default`] mirrors Clarabel's defaults. Solved
@@ -111,6 +127,9 @@ pub struct Settings {
     pub eps_feas: f64,
     /// Infeasibility certificate tolerance (Clarabel's eps_primal_inf / eps_dual_inf: 1e-8).
     pub eps_infeas: f64,
+    /// Reduced infeasibility tolerance for [`Status::AlmostPrimalInfeasible`] (Clarabel's
+    /// reduced_tol_infeas_rel: 5e-5).
+    pub eps_infeas_reduced: f64,
     /// Reduced tolerances for [`Status::AlmostSolved`] (Clarabel: 5e-5, 5e-5, 1e-4).
     pub eps_abs_reduced: f64,
     pub eps_rel_reduced: f64,
@@ -129,6 +148,7 @@ impl Default for Settings {
             eps_rel: 1e-8,
             eps_feas: 1e-8,
             eps_infeas: 1e-8,
+            eps_infeas_reduced: 5e-5,
             eps_abs_reduced: 5e-5,
             eps_rel_reduced: 5e-5,
             eps_feas_reduced: 1e-4,
@@ -146,6 +166,7 @@ impl Settings {
             ("eps_rel", self.eps_rel),
             ("eps_feas", self.eps_feas),
             ("eps_infeas", self.eps_infeas),
+            ("eps_infeas_reduced", self.eps_infeas_reduced),
             ("eps_abs_reduced", self.eps_abs_reduced),
             ("eps_rel_reduced", self.eps_rel_reduced),
             ("eps_feas_reduced", self.eps_feas_reduced),
@@ -569,6 +590,9 @@ struct Residuals {
     ax_minus_s_norm: f64,
 }
 
+/// The best primal infeasibility certificate so far: (‖𝒜*z‖/(−⟨C, z⟩), x, z, iteration).
+type Certificate = (f64, Vec<f64>, Vec<Mat<f64>>, u32);
+
 /// Solves the program from the standard starting point; `progress` is called once per
 /// iteration (and once for the starting point).
 pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration)) -> SdpSolution {
@@ -598,6 +622,7 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         .sqrt();
     let mut step = 0.0;
     let mut small_steps = 0;
+    let mut best_cert: Option<Certificate> = None;
     for iter in 0..=settings.max_iter {
         let res = residuals(sdp, &st, c_norm, h_norm);
         let mu = (st
@@ -618,7 +643,9 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         });
         let finish = |status, st: &State| {
             let (x, z) = match status {
-                Status::PrimalInfeasible | Status::DualInfeasible => (st.x.clone(), st.z.clone()),
+                Status::PrimalInfeasible | Status::AlmostPrimalInfeasible | Status::DualInfeasible => {
+                    (st.x.clone(), st.z.clone())
+                }
                 _ => (
                     st.x.iter().map(|v| v / st.tau).collect(),
                     st.z.iter().map(|z| z * (1.0 / st.tau)).collect(),
@@ -654,12 +681,26 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         if infeasible_looking && res.cz < 0.0 && res.az_norm <= settings.eps_infeas * -res.cz {
             return finish(Status::PrimalInfeasible, &st);
         }
+        if infeasible_looking && res.cz < 0.0 {
+            let ratio = res.az_norm / -res.cz;
+            if best_cert.as_ref().map_or(true, |b| ratio < b.0) {
+                best_cert = Some((ratio, st.x.clone(), st.z.clone(), iter));
+            }
+        }
         if infeasible_looking && res.cx < 0.0 && res.ax_minus_s_norm <= settings.eps_infeas * -res.cx {
             return finish(Status::DualInfeasible, &st);
         }
         let stop = |status, msg: &str| {
             if almost() {
                 finish(Status::AlmostSolved, &st)
+            } else if let Some((ratio, x, z, at)) = best_cert.clone().filter(|b| b.0 <= settings.eps_infeas_reduced) {
+                let mut out = finish(Status::AlmostPrimalInfeasible, &st);
+                out.x = x;
+                out.z = z;
+                out.message = Some(format!(
+                    "{msg}; certificate of primal infeasibility of reduced accuracy at iteration {at}: ‖𝒜*z‖/(−⟨C, z⟩) = {ratio:.1e}"
+                ));
+                out
             } else {
                 let mut out = finish(status, &st);
                 out.message = Some(msg.into());

@@ -12,7 +12,7 @@
 
 use crate::sdp::{mul, Block, LinearMap, Sdp, SparseTerm};
 use faer::Mat;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// Which of ngdctl's two equivalent conic programs to pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -166,6 +166,116 @@ impl LinearMap for Theorem1Map {
     }
 }
 
+/// The map of one limit block on u = (svec Y, vec F) (see [`Limits`]; the constant part,
+/// with its unit corner, is the block's [`Block::constant`]). O(n²) each way.
+struct LimitMap {
+    n: usize,
+    m: usize,
+    kind: LimitKind,
+}
+
+enum LimitKind {
+    /// u ↦ [[0, c·f_r], [c·f_rᵀ, Y]], (n+1)×(n+1), f_r row r of F; c = 0 for an x0 block.
+    Bordered { row: usize, coef: f64 },
+    /// u ↦ −c·Y_jj, 1×1.
+    Diagonal { j: usize, coef: f64 },
+}
+
+impl LinearMap for LimitMap {
+    fn dim(&self) -> usize {
+        match self.kind {
+            LimitKind::Bordered { .. } => self.n + 1,
+            LimitKind::Diagonal { .. } => 1,
+        }
+    }
+    fn len_in(&self) -> usize {
+        self.n * (self.n + 1) / 2 + self.m * self.n
+    }
+    fn apply(&self, u: &[f64]) -> Mat<f64> {
+        let (n, m, tri) = (self.n, self.m, self.n * (self.n + 1) / 2);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        match self.kind {
+            LimitKind::Bordered { row, coef } => Mat::from_fn(n + 1, n + 1, |i, j| match (i, j) {
+                (0, 0) => 0.0,
+                (0, j) | (j, 0) => coef * u[tri + (j - 1) * m + row],
+                (i, j) if i == j => u[tri_index(i - 1, i - 1)],
+                (i, j) => r * u[tri_index(i - 1, j - 1)],
+            }),
+            LimitKind::Diagonal { j, coef } => Mat::from_fn(1, 1, |_, _| -coef * u[tri_index(j, j)]),
+        }
+    }
+    fn adjoint_add(&self, t: faer::MatRef<'_, f64>, out: &mut [f64]) {
+        let (n, m, tri) = (self.n, self.m, self.n * (self.n + 1) / 2);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        match self.kind {
+            LimitKind::Bordered { row, coef } => {
+                for b in 0..n {
+                    for a in 0..=b {
+                        out[tri_index(a, b)] += match a == b {
+                            true => t[(a + 1, a + 1)],
+                            false => r * (t[(a + 1, b + 1)] + t[(b + 1, a + 1)]),
+                        };
+                    }
+                    if coef != 0.0 {
+                        out[tri + b * m + row] += coef * (t[(0, b + 1)] + t[(b + 1, 0)]);
+                    }
+                }
+            }
+            LimitKind::Diagonal { j, coef } => out[tri_index(j, j)] -= coef * t[(0, 0)],
+        }
+    }
+}
+
+/// The blocks of [`Limits`] for the balanced problem (x̂ = D⁻¹x, û = S⁻¹u,
+/// Y = w·DŶD, F = w·SF̂D; [`Units`]): x0ᵀY⁻¹x0 ≤ 1 ⇔ ξᵀŶ⁻¹ξ ≤ 1 with ξ = D⁻¹x0/√w;
+/// f_iY⁻¹f_iᵀ ≤ ū_i² ⇔ f̂_iŶ⁻¹f̂_iᵀ ≤ (ū_i/(S_ii√w))²; Y_jj ≤ x̄_j² ⇔ Ŷ_jj ≤ (x̄_j/(d_j√w))².
+/// Each with a unit corner: [[1, ξᵀ], [ξ, Ŷ]], [[1, f̂_i/û_i], [f̂_iᵀ/û_i, Ŷ]], 1 − Ŷ_jj/x̂_j².
+fn limit_blocks(lim: &Limits, units: &Units, n: usize, m: usize) -> Vec<Block> {
+    if !lim.is_active() {
+        return vec![];
+    }
+    let rw = units.w.sqrt();
+    let map = |kind| Some(Box::new(LimitMap { n, m, kind }) as Box<dyn LinearMap>);
+    let corner = |d: usize| Mat::from_fn(d, d, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
+    let mut blocks = Vec::new();
+    for x in &lim.x0 {
+        let xi: Vec<f64> = (0..n).map(|j| x[j] / (units.d[j] * rw)).collect();
+        blocks.push(Block {
+            constant: Mat::from_fn(n + 1, n + 1, |i, j| match (i, j) {
+                (0, 0) => 1.0,
+                (0, j) => xi[j - 1],
+                (i, 0) => xi[i - 1],
+                _ => 0.0,
+            }),
+            map: map(LimitKind::Bordered { row: 0, coef: 0.0 }),
+            sparse: vec![],
+        });
+    }
+    for (i, u) in lim.finite_inputs() {
+        let uhat = u / (units.s[i] * rw);
+        blocks.push(Block {
+            constant: corner(n + 1),
+            map: map(LimitKind::Bordered {
+                row: i,
+                coef: 1.0 / uhat,
+            }),
+            sparse: vec![],
+        });
+    }
+    for (j, x) in lim.finite_states() {
+        let xhat = x / (units.d[j] * rw);
+        blocks.push(Block {
+            constant: corner(1),
+            map: map(LimitKind::Diagonal {
+                j,
+                coef: 1.0 / (xhat * xhat),
+            }),
+            sparse: vec![],
+        });
+    }
+    blocks
+}
+
 /// Theorem 1's data (original coordinates; the solver rescales internally).
 #[derive(Debug, Clone)]
 pub struct Problem {
@@ -182,7 +292,75 @@ pub struct Problem {
     /// Some(K) (m×n): add F = K Y (the search for Y, Σ, M representing a given gain).
     pub fixed_gain: Option<DMatrix<f64>>,
     pub formulation: Formulation,
+    /// Input and state limits and the initial states they hold from (none by default).
+    pub limits: Limits,
 }
+
+/// Actuator and state limits in the plant's units, and the initial states x0 they are
+/// guaranteed from (ngdctl's docs/theory.md (e)): with any finite limit the program gets,
+/// on Y and F,
+///
+/// ```text
+/// (X0) [[1, x0ᵀ], [x0, Y]] ⪰ 0 per x0 point          (x0ᵀ Y⁻¹ x0 ≤ 1),
+/// (U)  [[1, f_i/ū_i], [f_iᵀ/ū_i, Y]] ⪰ 0 per finite ū_i (f_i Y⁻¹ f_iᵀ ≤ ū_i², f_i row i of F),
+/// (S)  1 − Y_jj/x̄_j² ≥ 0 per finite x̄_j              (Y_jj ≤ x̄_j²),
+/// ```
+///
+/// each written with a unit constant corner so that a tiny or huge limit keeps its block's
+/// entries of order one, and the reduced formulation asks Σ − W ⪰ δW
+/// ([`REDUCED_LIMIT_MARGIN`]) so that M is rebuilt without rescaling (Y, F, Σ), which (U)
+/// and (S) forbid. Without a finite limit nothing is added, not even (X0).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Limits {
+    /// ū_i > 0 per input (+∞: unlimited); empty: no input limit.
+    pub inputs: Vec<f64>,
+    /// x̄_j > 0 per state (+∞: unlimited); empty: no state limit.
+    pub states: Vec<f64>,
+    /// The initial states (each of length n); at least one when a limit is finite.
+    pub x0: Vec<DVector<f64>>,
+}
+
+impl Limits {
+    /// Whether some limit is finite (then the limit blocks are added).
+    pub fn is_active(&self) -> bool {
+        self.inputs.iter().chain(&self.states).any(|v| v.is_finite())
+    }
+    /// (i, ū_i) of the finite input limits.
+    pub fn finite_inputs(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.inputs.iter().copied().enumerate().filter(|(_, u)| u.is_finite())
+    }
+    /// (j, x̄_j) of the finite state limits.
+    pub fn finite_states(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.states.iter().copied().enumerate().filter(|(_, x)| x.is_finite())
+    }
+    /// Lengths (m or empty, n or empty, x0 of length n), every limit > 0 (+∞ allowed),
+    /// x0 finite and not empty when a limit is finite.
+    fn validate(&self, n: usize, m: usize) -> Result<(), String> {
+        for (name, v, len) in [("input_limits", &self.inputs, m), ("state_limits", &self.states, n)] {
+            if !v.is_empty() && v.len() != len {
+                return Err(format!("{name}: must have {len} entries (or none), got {}", v.len()));
+            }
+            if let Some(bad) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
+                return Err(format!("{name}: every limit must be > 0 (inf: none), got {bad}"));
+            }
+        }
+        if let Some(x) = self
+            .x0
+            .iter()
+            .find(|x| x.len() != n || x.iter().any(|v| !v.is_finite()))
+        {
+            return Err(format!("x0: every point must have {n} finite entries, got {}", x.len()));
+        }
+        if self.is_active() && self.x0.is_empty() {
+            return Err("x0: a finite limit needs at least one initial state".into());
+        }
+        Ok(())
+    }
+}
+
+/// δ of the reduced formulation's Σ − W ⪰ δW when a limit is active (as ngdctl's
+/// `ngd::sdp::REDUCED_LIMIT_MARGIN`): it tightens every limit by a factor √(1 + δ) at most.
+pub const REDUCED_LIMIT_MARGIN: f64 = 1e-6;
 
 impl Problem {
     /// Shapes, finiteness, α > 0, 0 < λ < 1, W symmetric with a positive diagonal.
@@ -224,7 +402,7 @@ impl Problem {
         if !(self.lambda > 0.0 && self.lambda < 1.0) {
             return Err(format!("lambda: must be in (0, 1), got {}", self.lambda));
         }
-        Ok(())
+        self.limits.validate(n, self.b.ncols())
     }
 }
 
@@ -453,12 +631,18 @@ impl Lifted {
                 sparse: m_terms(0),
             });
         } else {
+            let margin = if p.limits.is_active() {
+                1.0 + REDUCED_LIMIT_MARGIN
+            } else {
+                1.0
+            };
             blocks.push(Block {
-                constant: &w * -1.0,
+                constant: &w * -margin,
                 map: Some(Box::new(map(vec![lin(0.0, 1.0, 0.0)])) as _),
                 sparse: vec![],
             });
         }
+        blocks.extend(limit_blocks(&p.limits, &units, n, m));
         let n_vars = lift.ncols() + n_extra;
         let mut lifted = Lifted {
             sdp: Sdp {

@@ -126,6 +126,7 @@ fn infeasibility_is_detected() {
                 lambda,
                 fixed_gain: None,
                 formulation: f,
+                limits: Default::default(),
             };
             let sol = solve(&pr, &Settings::default());
             println!(
@@ -145,6 +146,7 @@ fn infeasibility_is_detected() {
         lambda: 0.95,
         fixed_gain: None,
         formulation: Formulation::Reduced,
+        limits: Default::default(),
     };
     assert_eq!(solve(&p, &Settings::default()).status, Status::Solved);
 }

@@ -23,6 +23,7 @@ pub fn plant(n: Option<usize>) -> Plant {
     }
 }
 
+/// The IPM problem for the plant, with its limits and x0 set when a limit is active.
 pub fn problem(p: &Plant, alpha: f64, lambda: f64, formulation: Formulation) -> Problem {
     Problem {
         a: p.a.clone(),
@@ -32,7 +33,27 @@ pub fn problem(p: &Plant, alpha: f64, lambda: f64, formulation: Formulation) -> 
         lambda,
         fixed_gain: None,
         formulation,
+        limits: limits_of(p),
     }
+}
+
+/// The plant's limits for the IPM (none when no limit is finite).
+pub fn limits_of(p: &Plant) -> ngd_ipm::Limits {
+    match p.limits.is_active() {
+        true => ngd_ipm::Limits {
+            inputs: p.limits.inputs.clone(),
+            states: p.limits.states.clone(),
+            x0: p.x0.clone(),
+        },
+        false => ngd_ipm::Limits::default(),
+    }
+}
+
+/// The plant with |u_i| ≤ u_max for every input (x0 as in its file).
+pub fn with_u_max(p: &Plant, u_max: f64) -> Plant {
+    let mut p = p.clone();
+    p.limits.inputs = vec![u_max; p.m()];
+    p
 }
 
 /// What the verifier found at the polished point.
@@ -42,6 +63,10 @@ pub struct Verdict {
     /// λ_min/‖block‖₂ of the three LMIs of Theorem 1.
     pub lmi_rel: [f64; 3],
     pub rho: f64,
+    /// The limit LMIs as ratios (each ≤ 1 when it holds): x0ᵀY⁻¹x0 per x0 point,
+    /// f_iY⁻¹f_iᵀ/ū_i² per finite input limit, Y_jj/x̄_j² per finite state limit; empty
+    /// without limits.
+    pub limit_ratios: Vec<f64>,
     pub k: DMatrix<f64>,
     /// ngdctl's own certificate on the same point.
     pub ngdctl_passed: bool,
@@ -53,6 +78,7 @@ impl Verdict {
         self.equality_residual <= 1e-9
             && self.lmi_rel.iter().all(|&l| l >= -1e-9)
             && self.rho <= lambda.sqrt() + 1e-9
+            && self.limit_ratios.iter().all(|&r| r <= 1.0 + 1e-7)
             && self.ngdctl_passed
     }
 }
@@ -110,8 +136,24 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
     ];
     let acl = a + b * &k;
     let rho = acl.complex_eigenvalues().iter().map(|c| c.norm()).fold(0.0, f64::max);
+    let limit_ratios = match p.limits.is_active() {
+        true => {
+            let yinv = nalgebra::Cholesky::new(y.clone())?.inverse();
+            let quad = |x: &nalgebra::DVector<f64>| x.dot(&(&yinv * x));
+            let x0 = p.x0.iter().map(quad);
+            let ins = p
+                .limits
+                .finite_inputs()
+                .map(|(i, u)| quad(&f.row(i).transpose()) / (u * u));
+            let sts = p.limits.finite_states().map(|(j, x)| y[(j, j)] / (x * x));
+            x0.chain(ins).chain(sts).collect()
+        }
+        false => vec![],
+    };
     let problem = ngd::certificate::Problem { a, b, w, alpha, lambda };
-    let (ngdctl_passed, ngdctl_failures) = match ngd::certificate::evaluate(&problem, &v, &k, &Default::default()) {
+    let limits = ngd::certificate::LimitProblem::of(p);
+    let evaluation = ngd::certificate::evaluate_with_limits(&problem, limits.as_ref(), &v, &k, &Default::default());
+    let (ngdctl_passed, ngdctl_failures) = match evaluation {
         Ok(c) => (c.certificate.passed, c.certificate.failures()),
         Err(e) => (false, e.to_string()),
     };
@@ -119,6 +161,7 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
         equality_residual: fro(&resid) / scale.max(f64::MIN_POSITIVE),
         lmi_rel,
         rho,
+        limit_ratios,
         k,
         ngdctl_passed,
         ngdctl_failures,
