@@ -509,6 +509,8 @@ pub struct MinLambdaReport<'a> {
     pub binding: &'a [String],
     /// The same sentence as the text report.
     pub meaning: String,
+    /// How each λ was decided and which solver the design came from.
+    pub method: &'a str,
 }
 
 impl<'a> MinLambdaReport<'a> {
@@ -522,6 +524,7 @@ impl<'a> MinLambdaReport<'a> {
             kind: m.kind,
             binding: &m.binding,
             meaning: min_lambda_meaning(plant, m),
+            method: &m.method,
         }
     }
 }

@@ -181,21 +181,15 @@ fn each_exit_code_is_triggered() {
     assert!(d.join("sw/sweep.csv").exists());
 }
 
-/// The limit errors of issue 16: a bad `--u-max` (2), `--solver ipm` with a limit (2: ngd-ipm
-/// has no limit blocks, issue 19), a bad `input_limits` (3), and a limit no design can meet
-/// (5): |delta| ≤ 0.05 rad while x0 starts at delta = 0.1 rad, so no invariant ellipsoid
+/// The limit errors of issue 16: a bad `--u-max` (2), a bad `input_limits` (3), and a limit
+/// no design can meet (5, also with `--solver ipm`, which has the limit blocks since issue
+/// 19): |delta| ≤ 0.05 rad while x0 starts at delta = 0.1 rad, so no invariant ellipsoid
 /// holds x0 inside the limit; the message names it. Nothing is written in any case.
 #[test]
 fn limit_errors_have_their_exit_codes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     code_of(d, &["design", "--alpha", "0.018", "--u-max", "0"], 2, "--u-max <LIST>'");
-    code_of(
-        d,
-        &["design", "--alpha", "0.018", "--u-max", "10", "--solver", "ipm"],
-        2,
-        "--solver ipm",
-    );
     write(
         d,
         "lim.toml",
@@ -207,7 +201,8 @@ fn limit_errors_have_their_exit_codes() {
         3,
         "lim.toml: input_limits: entry 1",
     );
-    for cmd in [&["design", "--alpha", "0.018"][..], &["compare"]] {
+    let ipm = ["design", "--alpha", "0.018", "--solver", "ipm"];
+    for cmd in [&["design", "--alpha", "0.018"][..], &["compare"], &ipm] {
         let args: Vec<&str> = cmd.iter().copied().chain(["--x-max", "inf,0.05,inf,inf"]).collect();
         code_of(d, &args, 5, "no design under the limits");
         let err = text(&run_in(d, &args)).1;

@@ -86,22 +86,21 @@ fn a_tiny_input_limit_is_infeasible_and_named() {
     );
 }
 
-/// ngd-ipm has no limit blocks: with limits `--solver ipm` is a usage error naming issue 19.
+/// With limits `--solver ipm` runs ngd-ipm's step first, with the limit blocks (issue 19):
+/// at λ = 0.99 under 10 V it is the one attempt, Solved and certified with its limit checks.
 #[test]
-fn ipm_with_limits_is_a_usage_error() {
+fn ipm_with_limits_designs_in_its_first_step() {
     let p = qube_with_u_max(10.0);
     let opts = DesignOptions {
         solver: SolverChoice::Ipm,
         ..Default::default()
     };
-    let params = NgdParams::new(ALPHA, 0.99).unwrap();
-    for e in [
-        ngd::design(&p, params, &opts).unwrap_err(),
-        ngd::min_lambda(&p, ALPHA, &opts).unwrap_err(),
-    ] {
-        assert_eq!(e.exit_code(), 2, "{e}");
-        assert!(e.to_string().contains("issue 19"), "{e}");
-    }
+    let d = ngd::design(&p, NgdParams::new(ALPHA, 0.99).unwrap(), &opts).unwrap();
+    assert_eq!(d.attempts.len(), 1, "{:?}", d.attempts);
+    let a = &d.attempts[0];
+    assert_eq!(a.settings.label(), "ipm");
+    assert_eq!((a.status, a.certified), (ngd::Status::Solved, Some(true)));
+    assert!(d.certificate.limits.as_ref().is_some_and(|l| l.passed));
 }
 
 /// Min λ under |u| ≤ ū for ū = 10, 5, 2 V on the bundled plant (x0 = [0, 0.1, 0, 0]): each

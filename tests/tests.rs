@@ -26,6 +26,7 @@ mod design_oracle;
 mod exit_codes;
 mod figures;
 mod ipm;
+mod ipm_limits;
 mod layers;
 mod limits;
 mod limits_oracle;

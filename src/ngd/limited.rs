@@ -22,16 +22,6 @@ use crate::plant::Plant;
 /// and λ was moved up ([`MinLambda::tolerance`] is the final width).
 pub const LIMITED_REL_TOL: f64 = 1e-4;
 
-/// ngd-ipm has no limit constraints: with active limits `--solver ipm` is a usage error.
-pub fn check_solver(plant: &Plant, opts: &DesignOptions) -> Result<()> {
-    if plant.limits.is_active() && opts.solver == SolverChoice::Ipm {
-        return Err(Error::Usage(
-            "--solver ipm: ngd-ipm has no limit constraints yet (issue 19); use --solver clarabel".into(),
-        ));
-    }
-    Ok(())
-}
-
 /// The plant with one limit removed (set to +∞).
 fn without(plant: &Plant, which: Which) -> Plant {
     let mut p = plant.clone();
@@ -283,6 +273,17 @@ pub fn explain_infeasible(plant: &Plant, params: NgdParams, opts: &DesignOptions
     )))
 }
 
+/// How [`min_lambda`] decides (its [`MinLambda::method`]), for the solver tried first.
+pub fn limited_method(first: SolverChoice) -> String {
+    let design = match first {
+        SolverChoice::Clarabel => "the retry sequence with Clarabel first",
+        SolverChoice::Ipm => "the retry sequence with ngd-ipm first",
+    };
+    format!(
+        "bisection on lambda; each step decided by Clarabel's relaxation of the limits (min gamma with every limit scaled by gamma), since neither solver gives an infeasibility certificate near the minimum (ngd-ipm's full-accuracy certificates reach only lambda <= 0.51-0.63 on the bundled plant at 10-2 V); the design at the upper end by {design}, certified"
+    )
+}
+
 /// The smallest λ under the plant's (active) limits at this α, to within
 /// [`LIMITED_REL_TOL`]: bisection on (0, [`MAX_LAMBDA`]] with one [`decide`] per step
 /// (usually one relaxation solve; feasibility is monotone in λ), then the certified design
@@ -316,7 +317,24 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
         }
     }
     let mut step = hi - lo;
-    let design = loop {
+    // With ngd-ipm first, its step tries the design at the upper end first (the bisection's
+    // verdicts stay Clarabel's); a failed attempt is listed before the design's own.
+    let mut ipm_attempts = Vec::new();
+    if opts.solver == SolverChoice::Ipm {
+        let steps: Vec<SolverConfig> = retry_sequence(SolverChoice::Ipm).into_iter().take(1).collect();
+        let balance = Scaling::balance(&plant.a, &plant.b, &plant.w);
+        let mut walk = solve::walk(plant, NgdParams::new(alpha, hi)?, opts, &steps, &balance, None)?;
+        solves += walk.attempts.len();
+        match walk.design.take() {
+            Some(mut d) => {
+                d.attempts = walk.attempts;
+                d.formulation = opts.formulation;
+                best = Some(d);
+            }
+            None => ipm_attempts = walk.attempts,
+        }
+    }
+    let mut design = loop {
         if let Some(d) = best.take().filter(|d| d.params.lambda == hi) {
             break d;
         }
@@ -335,11 +353,15 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
             Err(e) => return Err(e),
         }
     };
+    if !ipm_attempts.is_empty() {
+        design.attempts.splice(0..0, ipm_attempts);
+    }
     let binding = match lo > 0.0 {
         true => binding(plant, NgdParams::new(alpha, lo)?, opts, &mut solves)?,
         false => Vec::new(),
     };
     Ok(MinLambda {
+        method: limited_method(opts.solver),
         design,
         lower: lo,
         solves,

@@ -183,7 +183,6 @@ impl DesignOptions {
 /// infeasible problem's error names the limit whose removal restores feasibility
 /// ([`limited::explain_infeasible`]).
 pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
-    limited::check_solver(plant, opts)?;
     match solve_refined(plant, params, opts, None) {
         Err(e @ (Error::Infeasible(_) | Error::SolverFailed(_) | Error::CertificateFailed(_)))
             if plant.limits.is_active() =>
@@ -232,7 +231,6 @@ pub(crate) fn solve_refined(
 /// docs/theory.md (c), K is representable exactly when A + BK is diagonalizable with real
 /// eigenvalues and ρ(A+BK) ≤ √λ.
 pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
-    limited::check_solver(plant, opts)?;
     if k.shape() != (plant.m(), plant.n()) {
         return Err(Error::Usage(format!(
             "--gain: K is {}x{}, the plant needs {}x{} (m x n)",
@@ -284,6 +282,8 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
 /// docs/theory.md (d)).
 #[derive(Debug, Clone)]
 pub struct MinLambda {
+    /// How each λ was decided and which solver the design came from, one sentence.
+    pub method: String,
     /// The design at the smallest certified λ.
     pub design: NgdDesign,
     /// Largest λ found infeasible (or uncertifiable): the minimum lies in (lower, design λ].
@@ -329,7 +329,6 @@ pub const MAX_LAMBDA: f64 = 1.0 - 1e-9;
 ///
 /// With limits this is [`limited::min_lambda`]: a real minimum, [`MinLambdaKind::Limited`].
 pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<MinLambda> {
-    limited::check_solver(plant, opts)?;
     if plant.limits.is_active() {
         return limited::min_lambda(plant, alpha, opts);
     }
@@ -363,6 +362,10 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
         }
     }
     Ok(MinLambda {
+        method: format!(
+            "bisection on lambda; each step a design by the retry sequence with {} first, certified",
+            opts.solver.name()
+        ),
         design: best,
         lower: lo,
         solves,
@@ -440,11 +443,7 @@ fn synthesize(
         )));
     }
     let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
-    // ngd-ipm has no limit blocks (issue 19): with limits only Clarabel's steps run.
-    let steps: Vec<SolverConfig> = retry_sequence(opts.solver)
-        .into_iter()
-        .filter(|c| !(plant.limits.is_active() && c.solver == SolverChoice::Ipm))
-        .collect();
+    let steps = retry_sequence(opts.solver);
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, fixed_gain)?;
     let mut design = walk.design.take();
     let mut formulation = opts.formulation;
