@@ -174,3 +174,38 @@ fn bad_limits_are_rejected_and_infinite_ones_add_nothing() {
     assert_eq!(inf.iterations, plain.iterations);
     assert_eq!(inf.point.unwrap().y, plain.point.unwrap().y);
 }
+
+/// How far up the IPM's infeasibility certificates reach for ū = 10, 5, 2 V (README.md,
+/// "Limits"; docs/solver.md): by bisection on λ ∈ [0.3, CVXPY's lambda_hi], the largest λ
+/// with a full-accuracy `PrimalInfeasible` (measured 0.506 / 0.599 / 0.626 full,
+/// 0.399 / 0.541 / 0.605 reduced; checked to ±0.01), far below the minimum; and at CVXPY's
+/// verified feasible lambda_hi itself the 5 V and 2 V solves end `AlmostPrimalInfeasible`:
+/// a reduced-accuracy certificate is no proof of infeasibility.
+#[test]
+fn full_accuracy_certificates_stop_far_below_the_minimum() {
+    let base = plant(None);
+    let measured = [(10.0, [0.506, 0.399]), (5.0, [0.599, 0.541]), (2.0, [0.626, 0.605])];
+    for (u, hi) in fixture_cases() {
+        let p = with_u_max(&base, u);
+        let want = measured.iter().find(|m| m.0 == u).unwrap().1;
+        for (f, want) in FORMS.into_iter().zip(want) {
+            let status = |l: f64| solve(&problem(&p, ALPHA, l, f), &Settings::default()).status;
+            assert_eq!(status(0.3), Status::PrimalInfeasible, "{u} V {f:?}");
+            let (mut lo, mut up) = (0.3, hi);
+            for _ in 0..14 {
+                let mid = 0.5 * (lo + up);
+                match status(mid) == Status::PrimalInfeasible {
+                    true => lo = mid,
+                    false => up = mid,
+                }
+            }
+            let at_hi = status(hi);
+            println!("{u} V {f:?}: PrimalInfeasible up to lambda {lo:.4}; at CVXPY's hi {hi:.6}: {at_hi:?}");
+            assert!((lo - want).abs() <= 0.01, "{u} V {f:?}: {lo} vs {want}");
+            assert!(lo < hi - 0.2, "{u} V {f:?}");
+            if u < 10.0 {
+                assert_eq!(at_hi, Status::AlmostPrimalInfeasible, "{u} V {f:?}");
+            }
+        }
+    }
+}
