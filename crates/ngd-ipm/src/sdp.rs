@@ -75,7 +75,16 @@ pub struct Sdp {
     /// Objective c (length p_lift + n_extra); all zeros for a feasibility problem.
     pub c: Vec<f64>,
     pub blocks: Vec<Block>,
+    /// A_jk = L_j(N e_k) for every block with a map and every lifted column, filled at the
+    /// first Schur complement when they hold at most [`IMAGE_CACHE_ENTRIES`] numbers in all
+    /// (small programs, where allocation, not arithmetic, dominates); they never change.
+    /// Leave it `Default::default()`; the blocks must not change after the first solve.
+    pub images: std::sync::OnceLock<Option<Vec<Vec<Mat<f64>>>>>,
 }
+
+/// Largest Σ_j p_lift·d_j² for which [`Sdp::images`] is kept (the bundled plant: 1 536;
+/// bench's n = 16 plant: 2.5·10⁵, not kept).
+pub const IMAGE_CACHE_ENTRIES: usize = 1 << 16;
 
 /// Why the solver stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -386,12 +395,60 @@ impl Sdp {
 
     /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p). The lifted columns k are split over the
     /// available threads: each forms V L(N e_k) V (two d×d products) and its adjoint.
+    /// [`Sdp::images`], computed on first use (None when too large to keep).
+    fn images(&self) -> Option<&Vec<Vec<Mat<f64>>>> {
+        self.images
+            .get_or_init(|| {
+                let pl = self.n_lift();
+                let size: usize = self
+                    .blocks
+                    .iter()
+                    .filter(|b| b.map.is_some())
+                    .map(|b| pl * b.dim() * b.dim())
+                    .sum();
+                (size <= IMAGE_CACHE_ENTRIES).then(|| {
+                    self.blocks
+                        .iter()
+                        .map(|b| match &b.map {
+                            Some(m) => (0..pl).map(|k| m.apply(self.lift.col_as_slice(k))).collect(),
+                            None => Vec::new(),
+                        })
+                        .collect()
+                })
+            })
+            .as_ref()
+    }
+
+    /// With the images A_jk cached: H_kl += ⟨A_jk, sym(V A_jl V)⟩ directly (p² inner
+    /// products of d×d matrices, no adjoint and no lifting product), and the cross terms
+    /// with the block's sparse terms.
+    fn schur_add_cached(&self, b: &Block, images: &[Mat<f64>], vj: &Mat<f64>, h: &mut Mat<f64>) {
+        for (l, al) in images.iter().enumerate() {
+            let t = sym(mul(mul(vj.as_ref(), al.as_ref()).as_ref(), vj.as_ref()).as_ref());
+            for (k, ak) in images[..=l].iter().enumerate() {
+                let val = inner(ak.as_ref(), t.as_ref());
+                h[(k, l)] += val;
+                if k != l {
+                    h[(l, k)] += val;
+                }
+            }
+            for st in &b.sparse {
+                let val: f64 = st.entries.iter().map(|&(r, c, w)| w * t[(c, r)]).sum();
+                h[(l, st.var)] += val;
+                h[(st.var, l)] += val;
+            }
+        }
+    }
+
     fn schur_add(&self, v: &[Mat<f64>], h: &mut Mat<f64>) {
         let pl = self.n_lift();
         let q = self.lift.nrows();
-        let mut g = Mat::<f64>::zeros(q, pl);
-        for (b, vj) in self.blocks.iter().zip(v) {
-            if let Some(m) = &b.map {
+        let images = self.images();
+        let mut g = Mat::<f64>::zeros(q, if images.is_some() { 0 } else { pl });
+        for (j, (b, vj)) in self.blocks.iter().zip(v).enumerate() {
+            if let (Some(im), true) = (images, b.map.is_some()) {
+                self.schur_add_cached(b, &im[j], vj, h);
+            } else if let Some(m) = &b.map {
                 // Threads only pay off beyond ~10⁷ multiply-adds per block (a spawn costs tens
                 // of µs; the bundled plant's whole solve takes a few ms).
                 let d = b.dim();
@@ -455,7 +512,7 @@ impl Sdp {
                 }
             }
         }
-        if pl > 0 {
+        if pl > 0 && images.is_none() {
             let hl = mul(self.lift.transpose(), g.as_ref());
             for j in 0..pl {
                 for i in 0..pl {

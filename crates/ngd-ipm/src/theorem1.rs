@@ -650,6 +650,7 @@ impl Lifted {
                 n_extra,
                 c: vec![0.0; n_vars],
                 blocks,
+                images: Default::default(),
             },
             units,
             n,
