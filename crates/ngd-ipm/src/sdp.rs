@@ -77,8 +77,10 @@ pub struct Sdp {
     pub blocks: Vec<Block>,
     /// A_jk = L_j(N e_k) for every block with a map and every lifted column, filled at the
     /// first Schur complement when they hold at most [`IMAGE_CACHE_ENTRIES`] numbers in all
-    /// (small programs, where allocation, not arithmetic, dominates); they never change.
-    /// Leave it `Default::default()`; the blocks must not change after the first solve.
+    /// (small programs, where allocation, not arithmetic, dominates); they never change, and
+    /// with them 𝒜 and 𝒜* are Σ_k x_k A_jk and ⟨A_jk, z_j⟩.
+    /// Leave it `Default::default()`; the blocks must not change after the first
+    /// [`Sdp::apply`], [`Sdp::adjoint`] or solve.
     pub images: std::sync::OnceLock<Option<Vec<Vec<Mat<f64>>>>>,
 }
 
@@ -356,14 +358,26 @@ impl Sdp {
 
     /// 𝒜_j(x) for every block (no constant).
     pub fn apply(&self, x: &[f64]) -> Vec<Mat<f64>> {
-        let u = self.lifted(x);
+        let images = self.images();
+        let u = if images.is_some() { vec![] } else { self.lifted(x) };
         self.blocks
             .iter()
-            .map(|b| {
+            .enumerate()
+            .map(|(j, b)| {
                 let d = b.dim();
-                let mut s = match &b.map {
-                    Some(m) => m.apply(&u),
-                    None => Mat::zeros(d, d),
+                let mut s = match (&b.map, images) {
+                    // Σ_k x_k A_jk.
+                    (Some(_), Some(im)) => {
+                        let mut s = Mat::zeros(d, d);
+                        for (ak, &xk) in im[j].iter().zip(x) {
+                            if xk != 0.0 {
+                                s += ak * xk;
+                            }
+                        }
+                        s
+                    }
+                    (Some(m), None) => m.apply(&u),
+                    (None, _) => Mat::zeros(d, d),
                 };
                 for t in &b.sparse {
                     for &(r, c, v) in &t.entries {
@@ -377,24 +391,32 @@ impl Sdp {
 
     /// 𝒜*(z) = Σ_j 𝒜_j*(z_j).
     pub fn adjoint(&self, z: &[Mat<f64>]) -> Vec<f64> {
-        let mut g = vec![0.0; self.lift.nrows()];
+        let images = self.images();
+        let mut g = vec![0.0; if images.is_some() { 0 } else { self.lift.nrows() }];
         let mut out = vec![0.0; self.n_vars()];
-        for (b, zj) in self.blocks.iter().zip(z) {
-            if let Some(m) = &b.map {
-                m.adjoint_add(zj.as_ref(), &mut g);
+        for (j, (b, zj)) in self.blocks.iter().zip(z).enumerate() {
+            match (&b.map, images) {
+                // ⟨A_jk, z_j⟩.
+                (Some(_), Some(im)) => {
+                    for (o, ak) in out.iter_mut().zip(&im[j]) {
+                        *o += inner(ak.as_ref(), zj.as_ref());
+                    }
+                }
+                (Some(m), None) => m.adjoint_add(zj.as_ref(), &mut g),
+                (None, _) => {}
             }
             for t in &b.sparse {
                 out[t.var] += t.entries.iter().map(|&(r, c, v)| v * zj[(r, c)]).sum::<f64>();
             }
         }
-        for (k, o) in out[..self.n_lift()].iter_mut().enumerate() {
-            *o += dot(self.lift.col_as_slice(k), &g);
+        if images.is_none() {
+            for (k, o) in out[..self.n_lift()].iter_mut().enumerate() {
+                *o += dot(self.lift.col_as_slice(k), &g);
+            }
         }
         out
     }
 
-    /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p). The lifted columns k are split over the
-    /// available threads: each forms V L(N e_k) V (two d×d products) and its adjoint.
     /// [`Sdp::images`], computed on first use (None when too large to keep).
     fn images(&self) -> Option<&Vec<Vec<Mat<f64>>>> {
         self.images
@@ -440,6 +462,9 @@ impl Sdp {
         }
     }
 
+    /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p). The lifted columns k are split over the
+    /// available threads: each forms V L(N e_k) V (two d×d products) and its adjoint.
+    /// With [`Sdp::images`] kept, directly ([`Sdp::schur_add_cached`]).
     fn schur_add(&self, v: &[Mat<f64>], h: &mut Mat<f64>) {
         let pl = self.n_lift();
         let q = self.lift.nrows();
