@@ -75,7 +75,18 @@ pub struct Sdp {
     /// Objective c (length p_lift + n_extra); all zeros for a feasibility problem.
     pub c: Vec<f64>,
     pub blocks: Vec<Block>,
+    /// A_jk = L_j(N e_k) for every block with a map and every lifted column, filled at the
+    /// first Schur complement when they hold at most [`IMAGE_CACHE_ENTRIES`] numbers in all
+    /// (small programs, where allocation, not arithmetic, dominates); they never change, and
+    /// with them 𝒜 and 𝒜* are Σ_k x_k A_jk and ⟨A_jk, z_j⟩.
+    /// Leave it `Default::default()`; the blocks must not change after the first
+    /// [`Sdp::apply`], [`Sdp::adjoint`] or solve.
+    pub images: std::sync::OnceLock<Option<Vec<Vec<Mat<f64>>>>>,
 }
+
+/// Largest Σ_j p_lift·d_j² for which [`Sdp::images`] is kept (the bundled plant: 1 536;
+/// bench's n = 16 plant: 2.5·10⁵, not kept).
+pub const IMAGE_CACHE_ENTRIES: usize = 1 << 16;
 
 /// Why the solver stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,6 +98,11 @@ pub enum Status {
     AlmostSolved,
     /// A certificate of primal infeasibility was found (z ⪰ 0, 𝒜*z ≈ 0, ⟨C, z⟩ < 0).
     PrimalInfeasible,
+    /// Progress stopped (step collapse, a failed factorisation or the iteration limit) and the
+    /// best certificate of primal infeasibility seen meets only the reduced tolerance
+    /// (Clarabel's AlmostPrimalInfeasible): ‖𝒜*z‖ ≤ eps_infeas_reduced·(−⟨C, z⟩), which
+    /// proves that no feasible x has ‖x‖ < (−⟨C, z⟩)/‖𝒜*z‖ (in the scaled program).
+    AlmostPrimalInfeasible,
     /// A certificate of dual infeasibility was found (𝒜x ⪰ 0, cᵀx < 0).
     DualInfeasible,
     /// The iteration limit was reached first.
@@ -95,6 +111,17 @@ pub enum Status {
     NumericalError,
     /// The problem data or the settings were rejected before any iteration.
     InvalidInput,
+}
+
+impl Status {
+    /// Whether the status is a (full or reduced accuracy) infeasibility certificate, which
+    /// comes without a point.
+    pub fn is_infeasible(self) -> bool {
+        matches!(
+            self,
+            Status::PrimalInfeasible | Status::AlmostPrimalInfeasible | Status::DualInfeasible
+        )
+    }
 }
 
 /// Stopping rules and limits; [`Settings::default`] mirrors Clarabel's defaults. Solved
@@ -111,6 +138,9 @@ pub struct Settings {
     pub eps_feas: f64,
     /// Infeasibility certificate tolerance (Clarabel's eps_primal_inf / eps_dual_inf: 1e-8).
     pub eps_infeas: f64,
+    /// Reduced infeasibility tolerance for [`Status::AlmostPrimalInfeasible`] (Clarabel's
+    /// reduced_tol_infeas_rel: 5e-5).
+    pub eps_infeas_reduced: f64,
     /// Reduced tolerances for [`Status::AlmostSolved`] (Clarabel: 5e-5, 5e-5, 1e-4).
     pub eps_abs_reduced: f64,
     pub eps_rel_reduced: f64,
@@ -129,6 +159,7 @@ impl Default for Settings {
             eps_rel: 1e-8,
             eps_feas: 1e-8,
             eps_infeas: 1e-8,
+            eps_infeas_reduced: 5e-5,
             eps_abs_reduced: 5e-5,
             eps_rel_reduced: 5e-5,
             eps_feas_reduced: 1e-4,
@@ -146,6 +177,7 @@ impl Settings {
             ("eps_rel", self.eps_rel),
             ("eps_feas", self.eps_feas),
             ("eps_infeas", self.eps_infeas),
+            ("eps_infeas_reduced", self.eps_infeas_reduced),
             ("eps_abs_reduced", self.eps_abs_reduced),
             ("eps_rel_reduced", self.eps_rel_reduced),
             ("eps_feas_reduced", self.eps_feas_reduced),
@@ -326,14 +358,26 @@ impl Sdp {
 
     /// 𝒜_j(x) for every block (no constant).
     pub fn apply(&self, x: &[f64]) -> Vec<Mat<f64>> {
-        let u = self.lifted(x);
+        let images = self.images();
+        let u = if images.is_some() { vec![] } else { self.lifted(x) };
         self.blocks
             .iter()
-            .map(|b| {
+            .enumerate()
+            .map(|(j, b)| {
                 let d = b.dim();
-                let mut s = match &b.map {
-                    Some(m) => m.apply(&u),
-                    None => Mat::zeros(d, d),
+                let mut s = match (&b.map, images) {
+                    // Σ_k x_k A_jk.
+                    (Some(_), Some(im)) => {
+                        let mut s = Mat::zeros(d, d);
+                        for (ak, &xk) in im[j].iter().zip(x) {
+                            if xk != 0.0 {
+                                s += ak * xk;
+                            }
+                        }
+                        s
+                    }
+                    (Some(m), None) => m.apply(&u),
+                    (None, _) => Mat::zeros(d, d),
                 };
                 for t in &b.sparse {
                     for &(r, c, v) in &t.entries {
@@ -347,30 +391,89 @@ impl Sdp {
 
     /// 𝒜*(z) = Σ_j 𝒜_j*(z_j).
     pub fn adjoint(&self, z: &[Mat<f64>]) -> Vec<f64> {
-        let mut g = vec![0.0; self.lift.nrows()];
+        let images = self.images();
+        let mut g = vec![0.0; if images.is_some() { 0 } else { self.lift.nrows() }];
         let mut out = vec![0.0; self.n_vars()];
-        for (b, zj) in self.blocks.iter().zip(z) {
-            if let Some(m) = &b.map {
-                m.adjoint_add(zj.as_ref(), &mut g);
+        for (j, (b, zj)) in self.blocks.iter().zip(z).enumerate() {
+            match (&b.map, images) {
+                // ⟨A_jk, z_j⟩.
+                (Some(_), Some(im)) => {
+                    for (o, ak) in out.iter_mut().zip(&im[j]) {
+                        *o += inner(ak.as_ref(), zj.as_ref());
+                    }
+                }
+                (Some(m), None) => m.adjoint_add(zj.as_ref(), &mut g),
+                (None, _) => {}
             }
             for t in &b.sparse {
                 out[t.var] += t.entries.iter().map(|&(r, c, v)| v * zj[(r, c)]).sum::<f64>();
             }
         }
-        for (k, o) in out[..self.n_lift()].iter_mut().enumerate() {
-            *o += dot(self.lift.col_as_slice(k), &g);
+        if images.is_none() {
+            for (k, o) in out[..self.n_lift()].iter_mut().enumerate() {
+                *o += dot(self.lift.col_as_slice(k), &g);
+            }
         }
         out
     }
 
+    /// [`Sdp::images`], computed on first use (None when too large to keep).
+    fn images(&self) -> Option<&Vec<Vec<Mat<f64>>>> {
+        self.images
+            .get_or_init(|| {
+                let pl = self.n_lift();
+                let size: usize = self
+                    .blocks
+                    .iter()
+                    .filter(|b| b.map.is_some())
+                    .map(|b| pl * b.dim() * b.dim())
+                    .sum();
+                (size <= IMAGE_CACHE_ENTRIES).then(|| {
+                    self.blocks
+                        .iter()
+                        .map(|b| match &b.map {
+                            Some(m) => (0..pl).map(|k| m.apply(self.lift.col_as_slice(k))).collect(),
+                            None => Vec::new(),
+                        })
+                        .collect()
+                })
+            })
+            .as_ref()
+    }
+
+    /// With the images A_jk cached: H_kl += ⟨A_jk, sym(V A_jl V)⟩ directly (p² inner
+    /// products of d×d matrices, no adjoint and no lifting product), and the cross terms
+    /// with the block's sparse terms.
+    fn schur_add_cached(&self, b: &Block, images: &[Mat<f64>], vj: &Mat<f64>, h: &mut Mat<f64>) {
+        for (l, al) in images.iter().enumerate() {
+            let t = sym(mul(mul(vj.as_ref(), al.as_ref()).as_ref(), vj.as_ref()).as_ref());
+            for (k, ak) in images[..=l].iter().enumerate() {
+                let val = inner(ak.as_ref(), t.as_ref());
+                h[(k, l)] += val;
+                if k != l {
+                    h[(l, k)] += val;
+                }
+            }
+            for st in &b.sparse {
+                let val: f64 = st.entries.iter().map(|&(r, c, w)| w * t[(c, r)]).sum();
+                h[(l, st.var)] += val;
+                h[(st.var, l)] += val;
+            }
+        }
+    }
+
     /// Adds Σ_j ⟨A_jk, V_j A_jl V_j⟩ to h (p × p). The lifted columns k are split over the
     /// available threads: each forms V L(N e_k) V (two d×d products) and its adjoint.
+    /// With [`Sdp::images`] kept, directly ([`Sdp::schur_add_cached`]).
     fn schur_add(&self, v: &[Mat<f64>], h: &mut Mat<f64>) {
         let pl = self.n_lift();
         let q = self.lift.nrows();
-        let mut g = Mat::<f64>::zeros(q, pl);
-        for (b, vj) in self.blocks.iter().zip(v) {
-            if let Some(m) = &b.map {
+        let images = self.images();
+        let mut g = Mat::<f64>::zeros(q, if images.is_some() { 0 } else { pl });
+        for (j, (b, vj)) in self.blocks.iter().zip(v).enumerate() {
+            if let (Some(im), true) = (images, b.map.is_some()) {
+                self.schur_add_cached(b, &im[j], vj, h);
+            } else if let Some(m) = &b.map {
                 // Threads only pay off beyond ~10⁷ multiply-adds per block (a spawn costs tens
                 // of µs; the bundled plant's whole solve takes a few ms).
                 let d = b.dim();
@@ -434,7 +537,7 @@ impl Sdp {
                 }
             }
         }
-        if pl > 0 {
+        if pl > 0 && images.is_none() {
             let hl = mul(self.lift.transpose(), g.as_ref());
             for j in 0..pl {
                 for i in 0..pl {
@@ -569,6 +672,9 @@ struct Residuals {
     ax_minus_s_norm: f64,
 }
 
+/// The best primal infeasibility certificate so far: (‖𝒜*z‖/(−⟨C, z⟩), x, z, iteration).
+type Certificate = (f64, Vec<f64>, Vec<Mat<f64>>, u32);
+
 /// Solves the program from the standard starting point; `progress` is called once per
 /// iteration (and once for the starting point).
 pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration)) -> SdpSolution {
@@ -598,6 +704,7 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         .sqrt();
     let mut step = 0.0;
     let mut small_steps = 0;
+    let mut best_cert: Option<Certificate> = None;
     for iter in 0..=settings.max_iter {
         let res = residuals(sdp, &st, c_norm, h_norm);
         let mu = (st
@@ -618,7 +725,9 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         });
         let finish = |status, st: &State| {
             let (x, z) = match status {
-                Status::PrimalInfeasible | Status::DualInfeasible => (st.x.clone(), st.z.clone()),
+                Status::PrimalInfeasible | Status::AlmostPrimalInfeasible | Status::DualInfeasible => {
+                    (st.x.clone(), st.z.clone())
+                }
                 _ => (
                     st.x.iter().map(|v| v / st.tau).collect(),
                     st.z.iter().map(|z| z * (1.0 / st.tau)).collect(),
@@ -654,12 +763,26 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         if infeasible_looking && res.cz < 0.0 && res.az_norm <= settings.eps_infeas * -res.cz {
             return finish(Status::PrimalInfeasible, &st);
         }
+        if infeasible_looking && res.cz < 0.0 {
+            let ratio = res.az_norm / -res.cz;
+            if best_cert.as_ref().map_or(true, |b| ratio < b.0) {
+                best_cert = Some((ratio, st.x.clone(), st.z.clone(), iter));
+            }
+        }
         if infeasible_looking && res.cx < 0.0 && res.ax_minus_s_norm <= settings.eps_infeas * -res.cx {
             return finish(Status::DualInfeasible, &st);
         }
         let stop = |status, msg: &str| {
             if almost() {
                 finish(Status::AlmostSolved, &st)
+            } else if let Some((ratio, x, z, at)) = best_cert.clone().filter(|b| b.0 <= settings.eps_infeas_reduced) {
+                let mut out = finish(Status::AlmostPrimalInfeasible, &st);
+                out.x = x;
+                out.z = z;
+                out.message = Some(format!(
+                    "{msg}; certificate of primal infeasibility of reduced accuracy at iteration {at}: ‖𝒜*z‖/(−⟨C, z⟩) = {ratio:.1e}"
+                ));
+                out
             } else {
                 let mut out = finish(status, &st);
                 out.message = Some(msg.into());
