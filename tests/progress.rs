@@ -151,22 +151,15 @@ fn a_terminal_shows_clarabels_step_iteration_and_residuals() {
     assert_eq!(without_timing(&pty.stdout), without_timing(&piped));
 }
 
-/// ngd-ipm's steps show theirs too (n = 32, over a second).
+/// ngd-ipm's steps show theirs too (n = 32 with an input limit: 24 iterations, about 2.3 s
+/// of solve on an idle machine; the unlimited reduced design, 0.4 s there, finished before
+/// the line was due).
 #[test]
 fn a_terminal_shows_ngd_ipms_progress() {
     let Some(dir) = terminal_dir() else { return };
     let plant = bench_plant(32);
     let args = [
-        "design",
-        &plant,
-        "--alpha",
-        "0.01",
-        "--solver",
-        "ipm",
-        "--formulation",
-        "reduced",
-        "--out",
-        "r",
+        "design", &plant, "--alpha", "0.01", "--solver", "ipm", "--u-max", "0.366", "--out", "r",
     ];
     let pty = run_on_terminal(dir.path(), &args, None);
     assert_eq!(pty.success, Some(true), "{}", pty.terminal);
