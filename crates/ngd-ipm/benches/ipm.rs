@@ -89,6 +89,15 @@ fn designs(c: &mut Criterion) {
     g.finish();
 }
 
+/// Seconds as "12.345 s", or "1.234 ms" below a second.
+fn time(t: f64) -> String {
+    if t < 1.0 {
+        format!("{:.3} ms", t * 1e3)
+    } else {
+        format!("{t:.3} s")
+    }
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -122,15 +131,25 @@ fn large(sizes: &str) {
                 ts.push(solver);
                 iters = it;
             }
-            let mi = median(ti.clone());
-            let ms = median(ts);
+            let (mi, ms) = (median(ti.clone()), median(ts));
+            let runs = |t: &[f64]| if reps <= 20 { format!(" {t:.3?}") } else { String::new() };
             if only_ipm {
-                println!("n = {n} {label}: ipm {mi:.3} s certified design, of which the IPM {ms:.3} s ({iters} iterations; runs {ti:.3?})");
+                println!(
+                    "n = {n} {label}: ipm {} certified design, of which the IPM {} ({iters} iterations; runs{})",
+                    time(mi),
+                    time(ms),
+                    runs(&ti)
+                );
             } else {
                 let mc = median(tc.clone());
                 println!(
-                    "n = {n} {label}: clarabel {mc:.3} s, ipm {mi:.3} s (IPM itself {ms:.3} s, {iters} iterations), ratio {:.1}x (runs clarabel {tc:.3?}, ipm {ti:.3?})",
-                    mc / mi
+                    "n = {n} {label}: clarabel {}, ipm {} (IPM itself {}, {iters} iterations), ratio {:.2}x (runs clarabel{}, ipm{})",
+                    time(mc),
+                    time(mi),
+                    time(ms),
+                    mc / mi,
+                    runs(&tc),
+                    runs(&ti)
                 );
             }
         }

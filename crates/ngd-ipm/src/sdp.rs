@@ -29,7 +29,8 @@
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
-use faer::{Accum, Mat, MatRef, Par, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer_lapack::small;
 
 /// A linear map ℝ^q → symmetric d×d matrices, given by its action and its adjoint.
 pub trait LinearMap: Sync + Send {
@@ -266,13 +267,24 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// a·b, sequential below 2²⁴ multiply-adds (faer's thread pool costs more than it saves
 /// there, and the Schur complement is already parallel over its columns).
+///
+/// Below [`SMALL_PRODUCT`] multiply-adds the product is a plain column-by-column loop: at
+/// the block orders of small plants (2n = 8 on the bundled one) faer's dispatch, SIMD set-up
+/// and workspace cost more than the arithmetic.
 pub fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let mut c = Mat::zeros(a.nrows(), b.ncols());
-    let work = a.nrows() * a.ncols() * b.ncols();
-    let par = if work < 1 << 24 { Par::Seq } else { Par::rayon(0) };
+    let (m, k, n) = (a.nrows(), a.ncols(), b.ncols());
+    let mut c = Mat::zeros(m, n);
+    if m * k * n <= SMALL_PRODUCT {
+        product_into(a, b, c.as_mut());
+        return c;
+    }
+    let par = if m * k * n < 1 << 24 { Par::Seq } else { Par::rayon(0) };
     matmul(c.as_mut(), Accum::Replace, a, b, 1.0, par);
     c
 }
+
+/// Largest product (multiply-adds) that [`mul`] computes by its own loop: 16 × 16 × 16.
+const SMALL_PRODUCT: usize = 4096;
 
 /// (X + Xᵀ)/2.
 pub fn sym(x: MatRef<'_, f64>) -> Mat<f64> {
@@ -281,8 +293,55 @@ pub fn sym(x: MatRef<'_, f64>) -> Mat<f64> {
 
 /// a · b · aᵀ for symmetric b, symmetrised.
 fn congruence(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let t = mul(a, b);
-    sym(mul(t.as_ref(), a.transpose()).as_ref())
+    sym_product(a, b, a.transpose())
+}
+
+/// (X + Xᵀ)/2 for X = l·m·r (square). When both products are small ([`SMALL_PRODUCT`]) and
+/// the intermediates fit [`SMALL_TEMP`], they live on the stack and only the result is
+/// allocated (the same loop and summation order as [`mul`]'s small path).
+fn sym_product(l: MatRef<'_, f64>, m: MatRef<'_, f64>, r: MatRef<'_, f64>) -> Mat<f64> {
+    let (p, k, q, n) = (l.nrows(), l.ncols(), m.ncols(), r.ncols());
+    debug_assert!(m.nrows() == k && r.nrows() == q && p == n);
+    if p * q > SMALL_TEMP || p * n > SMALL_TEMP || p * k * q > SMALL_PRODUCT || p * q * n > SMALL_PRODUCT {
+        return sym(mul(mul(l, m).as_ref(), r).as_ref());
+    }
+    let mut t = [0.0; SMALL_TEMP];
+    let mut x = [0.0; SMALL_TEMP];
+    product_into(l, m, MatMut::from_column_major_slice_mut(&mut t[..p * q], p, q));
+    let t = MatRef::from_column_major_slice(&t[..p * q], p, q);
+    product_into(t, r, MatMut::from_column_major_slice_mut(&mut x[..p * n], p, n));
+    Mat::from_fn(p, n, |i, j| 0.5 * (x[i + j * p] + x[j + i * p]))
+}
+
+/// s ← s + x·a, in place (`s += a * x` would allocate the product first).
+fn add_scaled(mut s: MatMut<'_, f64>, a: MatRef<'_, f64>, x: f64) {
+    for (mut sj, aj) in s.as_mut().col_iter_mut().zip(a.col_iter()) {
+        sj.as_mut().iter_mut().zip(aj.iter()).for_each(|(s, &a)| *s += x * a);
+    }
+}
+
+/// Largest intermediate (entries) that [`sym_product`] keeps on the stack: 32 × 32.
+const SMALL_TEMP: usize = 1024;
+
+/// c ← c + a·b, column by column (skipping zero entries of b, which the lifted images have
+/// many of). Contiguous columns (a and c column-major, the usual case) run as slice loops,
+/// which the compiler vectorises; a transposed a falls back to strided iterators.
+fn product_into(a: MatRef<'_, f64>, b: MatRef<'_, f64>, mut c: MatMut<'_, f64>) {
+    let a_cols = a.row_stride() == 1;
+    for (mut cj, bj) in c.as_mut().col_iter_mut().zip(b.col_iter()) {
+        for (ap, &bpj) in a.col_iter().zip(bj.iter()) {
+            if bpj == 0.0 {
+                continue;
+            }
+            match (a_cols, cj.as_mut().try_as_col_major_mut()) {
+                (true, Some(cs)) => {
+                    let ap = ap.try_as_col_major().expect("row stride 1").as_slice();
+                    cs.as_slice_mut().iter_mut().zip(ap).for_each(|(c, &a)| *c += a * bpj);
+                }
+                _ => cj.as_mut().iter_mut().zip(ap.iter()).for_each(|(c, &a)| *c += a * bpj),
+            }
+        }
+    }
 }
 
 fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
@@ -295,7 +354,38 @@ fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
     ))
 }
 
+/// The smallest eigenvalue of the symmetric matrix whose lower triangle is `x`; `None` when
+/// an entry is not finite or the eigensolver fails. Orders up to `small::SMALL_EIG` go to
+/// faer-lapack's unblocked tridiagonal QL kernel (on x scaled by its largest entry), which
+/// allocates nothing; larger ones to faer's `self_adjoint_eigenvalues`.
 fn min_eig(x: MatRef<'_, f64>) -> Option<f64> {
+    let d = x.nrows();
+    if d <= small::SMALL_EIG {
+        let mut big = 0.0_f64;
+        for j in 0..d {
+            for i in j..d {
+                let v = x[(i, j)];
+                if !v.is_finite() {
+                    return None;
+                }
+                big = big.max(v.abs());
+            }
+        }
+        if big == 0.0 {
+            return Some(0.0);
+        }
+        let mut scaled = [0.0; small::SMALL_EIG * small::SMALL_EIG];
+        for j in 0..d {
+            for i in j..d {
+                scaled[i + j * d] = x[(i, j)] / big;
+            }
+        }
+        let scaled = MatRef::from_column_major_slice(&scaled[..d * d], d, d);
+        let mut w = [0.0; small::SMALL_EIG];
+        if small::sym_eigenvalues(scaled, &mut w) {
+            return Some(w[0] * big);
+        }
+    }
     let ev = x.self_adjoint_eigenvalues(Side::Lower).ok()?;
     ev.into_iter().reduce(f64::min)
 }
@@ -371,7 +461,7 @@ impl Sdp {
                         let mut s = Mat::zeros(d, d);
                         for (ak, &xk) in im[j].iter().zip(x) {
                             if xk != 0.0 {
-                                s += ak * xk;
+                                add_scaled(s.as_mut(), ak.as_ref(), xk);
                             }
                         }
                         s
@@ -446,7 +536,7 @@ impl Sdp {
     /// with the block's sparse terms.
     fn schur_add_cached(&self, b: &Block, images: &[Mat<f64>], vj: &Mat<f64>, h: &mut Mat<f64>) {
         for (l, al) in images.iter().enumerate() {
-            let t = sym(mul(mul(vj.as_ref(), al.as_ref()).as_ref(), vj.as_ref()).as_ref());
+            let t = sym_product(vj.as_ref(), al.as_ref(), vj.as_ref());
             for (k, ak) in images[..=l].iter().enumerate() {
                 let val = inner(ak.as_ref(), t.as_ref());
                 h[(k, l)] += val;
@@ -487,8 +577,7 @@ impl Sdp {
                 let chunk = pl.div_ceil(threads.max(1)).max(1);
                 let column = |k: usize| -> SchurColumn {
                     let ak = m.apply(self.lift.col_as_slice(k));
-                    let t = mul(mul(vj.as_ref(), ak.as_ref()).as_ref(), vj.as_ref());
-                    let t = sym(t.as_ref());
+                    let t = sym_product(vj.as_ref(), ak.as_ref(), vj.as_ref());
                     let mut gk = vec![0.0; q];
                     m.adjoint_add(t.as_ref(), &mut gk);
                     let cross = b
@@ -1053,4 +1142,79 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
     st.tau += a * dir.tau;
     st.kappa += a * dir.kappa;
     Some(a)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The small-order paths of the dense kernels against faer's general routines.
+    use super::*;
+
+    /// A deterministic m × n matrix with entries in [−1, 1) (a linear congruential generator).
+    fn matrix(m: usize, n: usize, seed: u64) -> Mat<f64> {
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        Mat::from_fn(m, n, |_, _| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        })
+    }
+
+    fn faer_product(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+        let mut c = Mat::zeros(a.nrows(), b.ncols());
+        matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
+        c
+    }
+
+    fn rel(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+        fro((a - b).as_ref()) / fro(b.as_ref()).max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn small_products_equal_faers_with_plain_and_transposed_factors() {
+        for (m, k, n) in [(1, 1, 1), (3, 5, 2), (8, 8, 8), (16, 16, 16), (7, 40, 3), (20, 20, 20)] {
+            let (a, at, b) = (matrix(m, k, 1), matrix(k, m, 2), matrix(k, n, 3));
+            assert!(rel(&mul(a.as_ref(), b.as_ref()), &faer_product(a.as_ref(), b.as_ref())) < 1e-15);
+            let (x, y) = (
+                mul(at.transpose(), b.as_ref()),
+                faer_product(at.transpose(), b.as_ref()),
+            );
+            assert!(rel(&x, &y) < 1e-15, "{m}×{k}×{n} transposed: {}", rel(&x, &y));
+        }
+    }
+
+    #[test]
+    fn sym_product_is_the_symmetrised_triple_product() {
+        for d in [1, 4, 8, 16, 17, 33] {
+            let (l, m) = (matrix(d, d, 4), matrix(d, d, 5));
+            let m = sym(m.as_ref());
+            let want = sym(faer_product(faer_product(l.as_ref(), m.as_ref()).as_ref(), l.transpose()).as_ref());
+            let got = congruence(l.as_ref(), m.as_ref());
+            assert!(rel(&got, &want) < 1e-14, "d = {d}: {}", rel(&got, &want));
+            assert_eq!(got, got.transpose().to_owned(), "d = {d}: not symmetric");
+        }
+    }
+
+    #[test]
+    fn min_eig_of_small_blocks_equals_faers_at_every_scale() {
+        for d in 1..=12 {
+            for (seed, scale) in [(6, 1.0), (7, 1e-9), (8, 1e9)] {
+                let x = sym(matrix(d, d, seed + d as u64).as_ref()) * scale;
+                let want = x
+                    .self_adjoint_eigenvalues(Side::Lower)
+                    .unwrap()
+                    .into_iter()
+                    .fold(f64::INFINITY, f64::min);
+                let got = min_eig(x.as_ref()).unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-13 * fro(x.as_ref()),
+                    "d = {d}, scale {scale}: {got} vs {want}"
+                );
+            }
+        }
+        assert_eq!(min_eig(Mat::<f64>::zeros(3, 3).as_ref()), Some(0.0));
+        let mut nan = Mat::<f64>::identity(3, 3);
+        nan[(2, 1)] = f64::NAN;
+        assert_eq!(min_eig(nan.as_ref()), None);
+    }
 }
