@@ -4,7 +4,8 @@
 //! [`sym_eigenvalues`] serves `xSYEVR` with `JOBZ = 'N'` for n ≤ [`SMALL_EIG`]: Clarabel
 //! calls it for every PSD cone at every step-length computation, on blocks of order 2n for
 //! Theorem 1 (8 × 8 on the bundled plant), and it was 28 % of a whole design's time through
-//! faer's `self_adjoint_evd` (a `perf` profile of `ngd::design` on qube_servo2).
+//! faer's `self_adjoint_evd` (a `perf` profile of `ngd::design` on qube_servo2). ngd-ipm
+//! calls it directly for the step lengths of its blocks of order ≤ [`SMALL_EIG`].
 //! [`square_svd`] serves `xGESDD` / `xGESVD` with both vector sets (`'S'` or `'A'`) of a
 //! square n × n matrix, n ≤ [`SMALL_SVD`]: Clarabel's NT scaling of each PSD cone takes the
 //! SVD of L_zᵀL_s at every iteration (10 % of the design after the eigenvalue kernel).
