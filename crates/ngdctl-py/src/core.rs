@@ -127,6 +127,18 @@ fn formulation(name: &str) -> Result<ngd::Formulation> {
     }
 }
 
+/// `"clarabel"` or `"ipm"` (the CLI's `--solver`): the solver tried first; the other one
+/// follows in the retry sequence.
+fn solver(name: &str) -> Result<ngd::SolverChoice> {
+    match name {
+        "clarabel" => Ok(ngd::SolverChoice::Clarabel),
+        "ipm" => Ok(ngd::SolverChoice::Ipm),
+        other => Err(Error::Usage(format!(
+            "solver: expected \"clarabel\" or \"ipm\", got {other:?}"
+        ))),
+    }
+}
+
 /// One check of the certificate.
 pub struct Check {
     pub name: String,
@@ -199,11 +211,13 @@ fn from_library(d: ngd::NgdDesign) -> Design {
     }
 }
 
-/// Theorem 1 for `plant` at (α, λ), solved and certified (`ngd::design`, default options).
-pub fn design(plant: &Plant, alpha: f64, lambda: f64, form: &str) -> Result<Design> {
+/// Theorem 1 for `plant` at (α, λ), solved and certified (`ngd::design`, default options
+/// but the formulation and the first solver).
+pub fn design(plant: &Plant, alpha: f64, lambda: f64, form: &str, first: &str) -> Result<Design> {
     let params = NgdParams::new(alpha, lambda)?;
     let opts = ngd::DesignOptions {
         formulation: formulation(form)?,
+        solver: solver(first)?,
         ..Default::default()
     };
     ngd::design(plant, params, &opts).map(from_library)

@@ -329,6 +329,12 @@ fn lambda(v: &Option<Bound<'_, PyAny>>) -> PyResult<f64> {
 /// formulation : {"full", "reduced"}, optional
 ///     ``"full"`` (default) solves Theorem 1 as printed; ``"reduced"`` an equivalent smaller
 ///     program (Sigma eliminated, M dropped): the same admissible gains, a different point.
+/// solver : {"clarabel", "ipm"}, optional
+///     The solver tried first (the CLI's ``--solver``): ``"clarabel"`` (default, the point
+///     CVXPY + Clarabel return) or ``"ipm"``, ngdctl's structure-exploiting interior-point
+///     method (faster, from 1.6x on the bundled plant to 10-30x at n = 16-32, and a
+///     different point of the same feasible set). The other one follows if the first gives
+///     no certified point; ``solver`` in the result says which produced it.
 /// u_max : float or array_like, shape (m,), optional
 ///     Input limits |u_i| <= u_max_i (input units; one value for every input; ``inf``:
 ///     unlimited). With any limit the design adds the invariant-ellipsoid LMIs of
@@ -350,7 +356,7 @@ fn lambda(v: &Option<Bound<'_, PyAny>>) -> PyResult<f64> {
 /// PlantError, NotStabilizableError
 ///     The plant is not accepted (shapes, W not positive definite, not stabilizable).
 /// UsageError
-///     alpha <= 0, lam outside (0, 1), an unknown formulation.
+///     alpha <= 0, lam outside (0, 1), an unknown formulation or solver.
 /// InfeasibleError, SolverError, CertificateError
 ///     No certified design (exit codes 5, 6, 7 of the CLI); with limits, InfeasibleError
 ///     names the binding limit where it is found.
@@ -358,8 +364,8 @@ fn lambda(v: &Option<Bound<'_, PyAny>>) -> PyResult<f64> {
 ///     An argument is not a real array of the right dimension.
 #[pyfunction]
 #[pyo3(
-    signature = (*args, W=None, alpha=None, lam=None, formulation="full", u_max=None, x_max=None, x0=None),
-    text_signature = "(A, B, W, alpha, lam=0.99, *, formulation='full', u_max=None, x_max=None, x0=None)"
+    signature = (*args, W=None, alpha=None, lam=None, formulation="full", solver="clarabel", u_max=None, x_max=None, x0=None),
+    text_signature = "(A, B, W, alpha, lam=0.99, *, formulation='full', solver='clarabel', u_max=None, x_max=None, x0=None)"
 )]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 fn design(
@@ -369,6 +375,7 @@ fn design(
     alpha: Option<Bound<'_, PyAny>>,
     lam: Option<Bound<'_, PyAny>>,
     formulation: &str,
+    solver: &str,
     u_max: Option<Bound<'_, PyAny>>,
     x_max: Option<Bound<'_, PyAny>>,
     x0: Option<Bound<'_, PyAny>>,
@@ -378,10 +385,10 @@ fn design(
     let w = noise(required("design", "W", &v[0])?)?;
     let alpha = scalar("alpha", required("design", "alpha", &v[1])?)?;
     let lam = lambda(&v[2])?;
-    let form = formulation.to_string();
+    let (form, first) = (formulation.to_string(), solver.to_string());
     let d = errors::run(py, move || {
         let plant = core::plant_from_arrays(&sys.a, &sys.b, &w, sys.sample_time, &limits)?;
-        core::design(&plant, alpha, lam, &form)
+        core::design(&plant, alpha, lam, &form, &first)
     })?;
     Design::new(py, &d)
 }

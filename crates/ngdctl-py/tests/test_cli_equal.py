@@ -55,6 +55,17 @@ def test_reduced_formulation_equals_the_cli(tmp_path, qube):
     assert d.details == cli["certificate"]
 
 
+def test_ipm_solver_equals_the_cli(tmp_path, qube):
+    cli = run_cli(tmp_path, "design", "--alpha", "0.018", "--solver", "ipm")
+    d = ngdctl.design(qube.A, qube.B, 1e-4, 0.018, solver="ipm")
+    assert d.K.tolist() == cli["gain"]
+    assert d.details == cli["certificate"]
+    assert [a["settings"] for a in d.solver] == [a["settings"] for a in cli["solver"]["attempts"]]
+    assert d.solver[0]["settings"]["solver"] == "ipm" and d.solver[0]["certified"]
+    # A different central path: a different certified gain than Clarabel's.
+    assert not np.allclose(d.K, ngdctl.design(qube.A, qube.B, 1e-4, 0.018).K, rtol=1e-3)
+
+
 def test_matrices_satisfy_theorem_1(qube):
     """The returned Y, F, Sigma, P, Sigma_inf are the design's, checked here with NumPy."""
     A, B, W = qube.A, qube.B, qube.W

@@ -90,6 +90,8 @@ def test_load_plant_errors(tmp_path):
 def test_usage_errors(qube):
     with pytest.raises(ngdctl.UsageError, match="formulation"):
         ngdctl.design(qube.A, qube.B, 1e-4, 0.018, formulation="sparse")
+    with pytest.raises(ngdctl.UsageError, match="solver"):
+        ngdctl.design(qube.A, qube.B, 1e-4, 0.018, solver="mosek")
     with pytest.raises(ngdctl.UsageError, match="unknown DARE method"):
         ngdctl.lqr(qube.A, qube.B, np.eye(4), 1.0, method="schur")
     # R may be singular (the DARE needs only R + B^T P B > 0), but not indefinite.
