@@ -116,27 +116,39 @@ pub fn bundled_plant() -> Result<Plant> {
     plant::load(None)
 }
 
+/// The value named `name` among `options` (the CLI's value names), or a UsageError that
+/// names `field` and the accepted names.
+fn choice<T: Copy>(field: &str, name: &str, options: &[(&str, T)]) -> Result<T> {
+    options
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|&(_, v)| v)
+        .ok_or_else(|| {
+            let names: Vec<String> = options.iter().map(|(n, _)| format!("{n:?}")).collect();
+            Error::Usage(format!("{field}: expected {}, got {name:?}", names.join(" or ")))
+        })
+}
+
 /// `"full"` or `"reduced"` (the CLI's `--formulation`).
 fn formulation(name: &str) -> Result<ngd::Formulation> {
-    match name {
-        "full" => Ok(ngd::Formulation::Full),
-        "reduced" => Ok(ngd::Formulation::Reduced),
-        other => Err(Error::Usage(format!(
-            "formulation: expected \"full\" or \"reduced\", got {other:?}"
-        ))),
-    }
+    choice(
+        "formulation",
+        name,
+        &[("full", ngd::Formulation::Full), ("reduced", ngd::Formulation::Reduced)],
+    )
 }
 
 /// `"clarabel"` or `"ipm"` (the CLI's `--solver`): the solver tried first; the other one
 /// follows in the retry sequence.
 fn solver(name: &str) -> Result<ngd::SolverChoice> {
-    match name {
-        "clarabel" => Ok(ngd::SolverChoice::Clarabel),
-        "ipm" => Ok(ngd::SolverChoice::Ipm),
-        other => Err(Error::Usage(format!(
-            "solver: expected \"clarabel\" or \"ipm\", got {other:?}"
-        ))),
-    }
+    choice(
+        "solver",
+        name,
+        &[
+            ("clarabel", ngd::SolverChoice::Clarabel),
+            ("ipm", ngd::SolverChoice::Ipm),
+        ],
+    )
 }
 
 /// One check of the certificate.
