@@ -31,12 +31,7 @@ fn json_file(path: &Path) -> Value {
 /// The fixture case (scipy P, K in our sign) of the given name.
 fn dare_case(name: &str) -> (DMatrix<f64>, DMatrix<f64>) {
     let f = fixture("dare.json");
-    let c = f["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == name)
-        .unwrap();
+    let c = case(&f, |c| c["name"] == name);
     (mat(&c["P"]), mat(&c["K"]))
 }
 
@@ -676,13 +671,7 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
 
 /// A darex.json case by name.
 fn darex(name: &str) -> Value {
-    fixture("darex.json")["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == name)
-        .unwrap()
-        .clone()
+    case(&fixture("darex.json"), |c| c["name"] == name).clone()
 }
 
 /// A plant file with the case's A and B (W = I), plus `extra` TOML.

@@ -2,7 +2,7 @@
 //! designed end to end. References: numpy's PBH margin, controllability rank and open-loop
 //! spectral radius in tests/fixtures/dare.json, and closed forms.
 
-use crate::common::{assert_clean_failure, fixture, mat, run_in, text, tree};
+use crate::common::{assert_clean_failure, case, fixture, mat, run_in, text, tree};
 use nalgebra::DMatrix;
 use serde_json::Value;
 use std::path::Path;
@@ -53,12 +53,7 @@ fn check_reports_the_bundled_plant() {
     assert_eq!(mat(&j["A"])[(2, 1)], 1.43);
     // numpy's open-loop spectral radius of the same A (dare.json, qube cases).
     let fx = fixture("dare.json");
-    let qube = fx["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["plant"] == "qube_servo2")
-        .unwrap();
+    let qube = case(&fx, |c| c["plant"] == "qube_servo2");
     let rho = j["open_loop"]["spectral_radius"].as_f64().unwrap();
     assert!(
         (rho - qube["open_loop_spectral_radius"].as_f64().unwrap()).abs() <= 1e-12,

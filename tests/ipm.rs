@@ -145,12 +145,7 @@ fn certify_with_the_ipm_agrees_with_clarabel_on_the_paper_gains() {
 #[test]
 fn the_retry_falls_back_from_the_ipm_on_a_plant_it_fails() {
     let fx = fixture("random_plants.json");
-    let case = fx["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "single_input_n14_m1_40")
-        .unwrap();
+    let case = case(&fx, |c| c["name"] == "single_input_n14_m1_40");
     let m = |v: &Value| serde_json::to_string(v).unwrap();
     let toml = format!(
         "name = \"n14\"\nsample_time = 0.1\nA = {}\nB = {}\nW = {}\n",

@@ -67,12 +67,7 @@ fn min_lambda_with_the_ipm_matches_cvxpy() {
         ..Default::default()
     };
     for name in ["u10_alpha0.018", "u5_alpha0.018", "u2_alpha0.018"] {
-        let c = fx["cases"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["name"] == name)
-            .unwrap();
+        let c = case(&fx, |c| c["name"] == name);
         let mut p = ngdctl::plant::load(None).unwrap();
         p.limits.inputs = vec![c["input_limits"][0].as_f64().unwrap()];
         let (lo, hi) = (c["lambda_lo"].as_f64().unwrap(), c["lambda_hi"].as_f64().unwrap());

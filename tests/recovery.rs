@@ -144,12 +144,7 @@ fn fifty_random_plants_all_end_certified() {
 #[test]
 fn recovery_steps_are_recorded_in_summary_json() {
     let fx = fixture("random_plants.json");
-    let case = fx["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["family"] == "units" && c["n"] == 7)
-        .unwrap();
+    let case = case(&fx, |c| c["family"] == "units" && c["n"] == 7);
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("p.toml"), toml(case)).unwrap();
     let o = run_in(

@@ -205,12 +205,7 @@ fn quoted_identity_error_and_traces() {
         }
     }
     let fx = fixture("ngd_qube.json");
-    let case = fx["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["objective"] == "min_trace_sigma")
-        .unwrap();
+    let case = case(&fx, |c| c["objective"] == "min_trace_sigma");
     let k = mat(&case["K"]);
     let sinf = linalg::dlyap(&(&p.a + &p.b * &k), &p.w).unwrap();
     assert_eq!(format!("{:.2}", mat(&case["Sigma"]).trace()), "0.54");

@@ -13,6 +13,11 @@ pub fn fixture(name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
+/// The first entry of a fixture's `cases` array for which `pick` holds (panics if none).
+pub fn case(fixture: &Value, pick: impl Fn(&Value) -> bool) -> &Value {
+    fixture["cases"].as_array().unwrap().iter().find(|c| pick(c)).unwrap()
+}
+
 /// A JSON array of rows as a matrix.
 pub fn mat(v: &Value) -> DMatrix<f64> {
     let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("an array of rows of numbers");
