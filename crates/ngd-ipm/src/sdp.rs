@@ -299,6 +299,11 @@ fn congruence(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
 /// (X + Xᵀ)/2 for X = l·m·r (square). When both products are small ([`SMALL_PRODUCT`]) and
 /// the intermediates fit [`SMALL_TEMP`], they live on the stack and only the result is
 /// allocated (the same loop and summation order as [`mul`]'s small path).
+///
+/// Computing only the lower triangle of the second product (faer's triangular product, half
+/// its work) was tried: on random matrices it agrees to 1e-14, but single-input plants with
+/// n = 10–13 of tests/fixtures/random_plants.json then stalled (NumericalError after ~170
+/// iterations instead of Solved in ~11), so the symmetrised full product stays.
 fn sym_product(l: MatRef<'_, f64>, m: MatRef<'_, f64>, r: MatRef<'_, f64>) -> Mat<f64> {
     let (p, k, q, n) = (l.nrows(), l.ncols(), m.ncols(), r.ncols());
     debug_assert!(m.nrows() == k && r.nrows() == q && p == n);
@@ -342,6 +347,13 @@ fn product_into(a: MatRef<'_, f64>, b: MatRef<'_, f64>, mut c: MatMut<'_, f64>) 
             }
         }
     }
+}
+
+/// Whether v is exactly the identity (the starting point's scaling, V = I, where
+/// V A V = A needs no products).
+fn is_identity(v: &Mat<f64>) -> bool {
+    v.nrows() == v.ncols()
+        && (0..v.ncols()).all(|j| (0..v.nrows()).all(|i| v[(i, j)] == if i == j { 1.0 } else { 0.0 }))
 }
 
 fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
@@ -535,8 +547,13 @@ impl Sdp {
     /// products of d×d matrices, no adjoint and no lifting product), and the cross terms
     /// with the block's sparse terms.
     fn schur_add_cached(&self, b: &Block, images: &[Mat<f64>], vj: &Mat<f64>, h: &mut Mat<f64>) {
+        let identity = is_identity(vj);
         for (l, al) in images.iter().enumerate() {
-            let t = sym_product(vj.as_ref(), al.as_ref(), vj.as_ref());
+            let t = if identity {
+                al.clone()
+            } else {
+                sym_product(vj.as_ref(), al.as_ref(), vj.as_ref())
+            };
             for (k, ak) in images[..=l].iter().enumerate() {
                 let val = inner(ak.as_ref(), t.as_ref());
                 h[(k, l)] += val;
@@ -575,9 +592,14 @@ impl Sdp {
                         .min(pl.max(1))
                 };
                 let chunk = pl.div_ceil(threads.max(1)).max(1);
+                let identity = is_identity(vj);
                 let column = |k: usize| -> SchurColumn {
                     let ak = m.apply(self.lift.col_as_slice(k));
-                    let t = sym_product(vj.as_ref(), ak.as_ref(), vj.as_ref());
+                    let t = if identity {
+                        ak
+                    } else {
+                        sym_product(vj.as_ref(), ak.as_ref(), vj.as_ref())
+                    };
                     let mut gk = vec![0.0; q];
                     m.adjoint_add(t.as_ref(), &mut gk);
                     let cross = b
@@ -1185,13 +1207,27 @@ mod tests {
 
     #[test]
     fn sym_product_is_the_symmetrised_triple_product() {
-        for d in [1, 4, 8, 16, 17, 33] {
+        for d in [1, 4, 8, 16, 17, 33, 64, 128] {
             let (l, m) = (matrix(d, d, 4), matrix(d, d, 5));
             let m = sym(m.as_ref());
             let want = sym(faer_product(faer_product(l.as_ref(), m.as_ref()).as_ref(), l.transpose()).as_ref());
             let got = congruence(l.as_ref(), m.as_ref());
             assert!(rel(&got, &want) < 1e-14, "d = {d}: {}", rel(&got, &want));
             assert_eq!(got, got.transpose().to_owned(), "d = {d}: not symmetric");
+            // A transposed factor (the scalings' R⁻¹ Δs R⁻ᵀ).
+            let want_t = sym(faer_product(faer_product(l.transpose(), m.as_ref()).as_ref(), l.as_ref()).as_ref());
+            let got_t = congruence(l.transpose(), m.as_ref());
+            assert!(
+                rel(&got_t, &want_t) < 1e-14,
+                "transposed, d = {d}: {}",
+                rel(&got_t, &want_t)
+            );
+            // The Schur complement's form: V A V with V symmetric (large path from d = 33).
+            let v = sym(l.as_ref());
+            let want = sym(faer_product(faer_product(v.as_ref(), m.as_ref()).as_ref(), v.as_ref()).as_ref());
+            let got = sym_product(v.as_ref(), m.as_ref(), v.as_ref());
+            assert!(rel(&got, &want) < 1e-14, "V A V, d = {d}: {}", rel(&got, &want));
+            assert_eq!(got, got.transpose().to_owned(), "V A V, d = {d}: not symmetric");
         }
     }
 

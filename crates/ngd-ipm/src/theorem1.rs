@@ -410,20 +410,53 @@ fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
-/// Orthonormal basis (q × dim) of {u : E u = 0}, from a column-pivoted QR of Eᵀ (q × r):
-/// Eᵀ P = Q R, rank = #|R_ii| > 1e-10·|R_00|, the null space is Q[:, rank..].
+/// Orthonormal basis (q × dim) of {u : E u = 0} for Eᵀ (q × r, r < q): with Eᵀ = Q R the
+/// null space is Q[:, rank..]. An unpivoted blocked QR (matrix–matrix work) is used when
+/// every |R_ii| exceeds 1e-8·max|R_ii| (Eᵀ of full column rank); otherwise a column-pivoted
+/// QR decides the rank (#|R_ii| > 1e-10·|R_00|). Only the trailing q − rank columns of Q
+/// are formed. Either way E·N = O(ε‖E‖) (Householder QR is backward stable).
 pub fn null_space(et: &Mat<f64>) -> Mat<f64> {
     let (q, r) = (et.nrows(), et.ncols());
     if r == 0 {
         return Mat::identity(q, q);
     }
+    if r < q {
+        let qr = et.qr();
+        let diag: Vec<f64> = (0..r).map(|i| qr.R()[(i, i)].abs()).collect();
+        let max = diag.iter().copied().fold(0.0, f64::max);
+        if max > 0.0 && diag.iter().all(|&d| d > 1e-8 * max) {
+            return trailing_q(qr.Q_basis(), qr.Q_coeff(), r);
+        }
+    }
     let qr = et.col_piv_qr();
     let rr = qr.R();
-    let kmax = q.min(r);
     let r0 = rr[(0, 0)].abs();
-    let rank = (0..kmax).filter(|&i| rr[(i, i)].abs() > 1e-10 * r0).count();
-    let qm = qr.compute_Q();
-    Mat::from_fn(q, q - rank, |i, j| qm[(i, rank + j)])
+    let rank = (0..q.min(r)).filter(|&i| rr[(i, i)].abs() > 1e-10 * r0).count();
+    trailing_q(qr.Q_basis(), qr.Q_coeff(), rank)
+}
+
+/// Columns rank.. of the q×q orthogonal factor given by its block Householder sequence
+/// (faer's Q_basis and Q_coeff): Q applied to [0; I].
+fn trailing_q(basis: faer::MatRef<'_, f64>, coeff: faer::MatRef<'_, f64>, rank: usize) -> Mat<f64> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::householder;
+    let q = basis.nrows();
+    let k = q - rank;
+    let mut out = Mat::<f64>::zeros(q, k);
+    for j in 0..k {
+        out[(rank + j, j)] = 1.0;
+    }
+    let scratch =
+        householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(q, coeff.nrows(), k);
+    householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+        basis,
+        coeff,
+        faer::Conj::No,
+        out.as_mut(),
+        faer::get_global_parallelism(),
+        MemStack::new(&mut MemBuffer::new(scratch)),
+    );
+    out
 }
 
 /// An exact change of units: x̂ = D⁻¹x, û = S⁻¹u, Ŵ = D⁻¹WD⁻¹/w, so Â = D⁻¹AD,
@@ -756,5 +789,64 @@ impl LinearMap for Scaled {
     fn adjoint_add(&self, t: faer::MatRef<'_, f64>, out: &mut [f64]) {
         let tt = t * self.scale;
         self.inner.adjoint_add(tt.as_ref(), out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The null-space basis on full-rank and rank-deficient constraint matrices.
+    use super::*;
+
+    /// A q × r matrix of pseudo-random entries in (−1, 1) (a fixed linear congruential
+    /// sequence), with column `copy.1` replaced by column `copy.0` when given.
+    fn matrix(q: usize, r: usize, copy: Option<(usize, usize)>) -> Mat<f64> {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut m = Mat::from_fn(q, r, |_, _| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        });
+        if let Some((from, to)) = copy {
+            for i in 0..q {
+                m[(i, to)] = m[(i, from)];
+            }
+        }
+        m
+    }
+
+    /// max |Eᵀ… | checks: ‖E N‖_max, ‖NᵀN − I‖_max.
+    fn errors(et: &Mat<f64>, nb: &Mat<f64>) -> (f64, f64) {
+        let en = mul(et.transpose(), nb.as_ref());
+        let ntn = mul(nb.transpose(), nb.as_ref());
+        let e1 = (0..en.nrows())
+            .flat_map(|i| (0..en.ncols()).map(move |j| (i, j)))
+            .fold(0.0f64, |m, (i, j)| m.max(en[(i, j)].abs()));
+        let e2 = (0..ntn.nrows())
+            .flat_map(|i| (0..ntn.ncols()).map(move |j| (i, j)))
+            .fold(0.0f64, |m, (i, j)| {
+                m.max((ntn[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs())
+            });
+        (e1, e2)
+    }
+
+    #[test]
+    fn null_space_of_a_full_rank_matrix_is_orthonormal_and_annihilated() {
+        let et = matrix(40, 28, None);
+        let nb = null_space(&et);
+        assert_eq!(nb.ncols(), 12);
+        let (e1, e2) = errors(&et, &nb);
+        assert!(e1 < 1e-13 && e2 < 1e-13, "‖E N‖ = {e1:.1e}, ‖NᵀN − I‖ = {e2:.1e}");
+    }
+
+    #[test]
+    fn null_space_of_a_rank_deficient_matrix_has_the_extra_dimension() {
+        // Column 5 repeats column 2: rank 27, so the null space has dimension 13; the
+        // unpivoted QR sees R_55 ≈ 0 and the pivoted one decides the rank.
+        let et = matrix(40, 28, Some((2, 5)));
+        let nb = null_space(&et);
+        assert_eq!(nb.ncols(), 13);
+        let (e1, e2) = errors(&et, &nb);
+        assert!(e1 < 1e-13 && e2 < 1e-13, "‖E N‖ = {e1:.1e}, ‖NᵀN − I‖ = {e2:.1e}");
     }
 }

@@ -178,13 +178,13 @@ fn bad_limits_are_rejected_and_infinite_ones_add_nothing() {
 /// How far up the IPM's infeasibility certificates reach for ū = 10, 5, 2 V (README.md,
 /// "Limits"; docs/solver.md): by bisection on λ ∈ [0.3, CVXPY's lambda_hi], the largest λ
 /// with a full-accuracy `PrimalInfeasible` (measured 0.506 / 0.599 / 0.626 full,
-/// 0.399 / 0.541 / 0.605 reduced; checked to ±0.01), far below the minimum; and at CVXPY's
+/// 0.416 / 0.541 / 0.605 reduced; checked to ±0.01), far below the minimum; and at CVXPY's
 /// verified feasible lambda_hi itself the 5 V and 2 V solves end `AlmostPrimalInfeasible`:
 /// a reduced-accuracy certificate is no proof of infeasibility.
 #[test]
 fn full_accuracy_certificates_stop_far_below_the_minimum() {
     let base = plant(None);
-    let measured = [(10.0, [0.506, 0.399]), (5.0, [0.599, 0.541]), (2.0, [0.626, 0.605])];
+    let measured = [(10.0, [0.506, 0.416]), (5.0, [0.599, 0.541]), (2.0, [0.626, 0.605])];
     for (u, hi) in fixture_cases() {
         let p = with_u_max(&base, u);
         let want = measured.iter().find(|m| m.0 == u).unwrap().1;
