@@ -209,9 +209,19 @@ fn large_full_designs_suggest_the_reduced_formulation() {
         let (out, err) = text(&o);
         assert!(o.status.success(), "{args:?}: {err}");
         assert_eq!(out.contains(hint), want, "{args:?}: {out}");
+        assert_eq!(out.contains("about 4x faster at this size"), want, "{args:?}: {out}");
         // The hint says how little the reduced gain moves with α, in the words of the help.
         assert_eq!(out.contains(ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE), want, "{out}");
     }
+    // With ngd-ipm first the hint quotes ngd-ipm's measured ratio, not Clarabel's.
+    let o = run_in(
+        dir.path(),
+        &["design", n16, "--alpha", "0.01", "--out", "d", "--solver", "ipm"],
+    );
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "--solver ipm: {err}");
+    assert!(out.contains("about 1.5-2.5x faster with ngd-ipm (n = 32-64)"), "{out}");
+    assert!(!out.contains("4x"), "{out}");
     let (help, _) = text(&run_in(dir.path(), &["design", "--help"]));
     assert!(
         help.replace(['\n', ' '], "").contains(

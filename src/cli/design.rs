@@ -130,8 +130,13 @@ pub fn run(args: DesignArgs) -> Result<()> {
             s.push('\n');
         }
         if opts.formulation == ngd::Formulation::Full && plant.n() >= results::REDUCED_HINT_N {
-            // Measured in docs/benchmarks.md: 4–5× at n = 16–32, the same admissible gains.
-            s += &format!("hint: --formulation reduced solves the same Theorem 1 feasible set about 4x faster at this size (it returns a different point of it; docs/solver.md). {}\n", ngd::sdp::REDUCED_ALPHA_NOTE);
+            // Measured in docs/benchmarks.md: Clarabel 4–5× at n = 16–32; ngd-ipm 1.45× at
+            // n = 32 and 2.5× at n = 64. The same admissible gains either way.
+            let speed = match opts.solver {
+                ngd::SolverChoice::Clarabel => "about 4x faster at this size",
+                ngd::SolverChoice::Ipm => "about 1.5-2.5x faster with ngd-ipm (n = 32-64)",
+            };
+            s += &format!("hint: --formulation reduced solves the same Theorem 1 feasible set {speed} (it returns a different point of it; docs/solver.md). {}\n", ngd::sdp::REDUCED_ALPHA_NOTE);
         }
         s
     })?;
