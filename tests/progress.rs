@@ -44,13 +44,15 @@ struct PtyRun {
 }
 
 /// Runs ngdctl with `args` in `cwd` under `script` (stderr a pseudo-terminal, stdout a
-/// file). With `until`, stops the run (SIGTERM to `script`, which ends ngdctl) as soon as
-/// the terminal shows that text, or after five minutes.
+/// file). With `until`, stops the run as soon as the terminal shows that text, or after
+/// five minutes: SIGTERM to ngdctl (script's child, the shell having exec'd it), then to
+/// `script`. ngdctl runs in a session of its own there, so ending `script` alone left it
+/// running (a `--lambda min` bisection went on for minutes after the test).
 fn run_on_terminal(cwd: &Path, args: &[&str], until: Option<&str>) -> PtyRun {
     let quote = |s: &str| format!("'{}'", s.replace('\'', r"'\''"));
     let out: PathBuf = cwd.join("stdout.txt");
     let cmd = format!(
-        "{} {} > {}",
+        "exec {} {} > {}",
         quote(bin().to_str().unwrap()),
         args.iter().map(|a| quote(a)).collect::<Vec<_>>().join(" "),
         quote(out.to_str().unwrap())
@@ -82,6 +84,9 @@ fn run_on_terminal(cwd: &Path, args: &[&str], until: Option<&str>) -> PtyRun {
         }
         let text = String::from_utf8_lossy(&seen.lock().unwrap()).into_owned();
         if until.is_some_and(|u| text.contains(u)) || t0.elapsed() > Duration::from_secs(300) {
+            for pid in children(child.id()) {
+                Command::new("kill").arg(pid.to_string()).status().unwrap();
+            }
             Command::new("kill").arg(child.id().to_string()).status().unwrap();
             child.wait().unwrap();
             break None;
@@ -95,6 +100,24 @@ fn run_on_terminal(cwd: &Path, args: &[&str], until: Option<&str>) -> PtyRun {
         stdout: std::fs::read_to_string(&out).unwrap_or_default(),
         success,
     }
+}
+
+/// The processes whose parent is `pid` (from /proc/<pid>/stat's fourth field).
+fn children(pid: u32) -> Vec<u32> {
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return vec![];
+    };
+    entries
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|p| {
+            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
+                // pid (comm) state ppid …; comm may hold spaces, so split after the last ')'.
+                stat.rsplit_once(')')
+                    .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok())
+                    == Some(pid)
+            })
+        })
+        .collect()
 }
 
 /// Stdout without the solver's timing (the one line that differs from run to run).
