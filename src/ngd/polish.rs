@@ -88,8 +88,9 @@ fn commutator_matrix(acl: &DMatrix<f64>) -> faer::Mat<f64> {
 /// The least-norm solution δ = E⁺c of E δ = c (E wide, r × k). With Eᵀ = Q R (faer's
 /// blocked Householder QR) and every |R_ii| above 1e-8·max|R_ii| (E of full row rank),
 /// δ = Q R⁻ᵀ c; otherwise from the thin SVD, singular values at most 1e-12·max|E_ij|
-/// treated as zero: δ = Σ_{σᵢ > tol} vᵢ (uᵢᵀc)/σᵢ. At n = 64 (E is 2016 × 2080) the QR
-/// costs about a fifth of the SVD.
+/// treated as zero: δ = Σ_{σᵢ > tol} vᵢ (uᵢᵀc)/σᵢ. At n = 64 (E is 2016 × 2080) the
+/// polish, certificate and files took 21 s with the SVD and 1.4 s with the QR
+/// (docs/benchmarks.md).
 fn least_norm(e: faer::Mat<f64>, c: &[f64]) -> Option<Vec<f64>> {
     least_norm_qr(&e, c).or_else(|| least_norm_svd(e, c))
 }

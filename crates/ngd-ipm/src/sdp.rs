@@ -1167,12 +1167,12 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     //! The small-order paths of the dense kernels against faer's general routines.
     use super::*;
 
     /// A deterministic m × n matrix with entries in [−1, 1) (a linear congruential generator).
-    fn matrix(m: usize, n: usize, seed: u64) -> Mat<f64> {
+    pub(crate) fn matrix(m: usize, n: usize, seed: u64) -> Mat<f64> {
         let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         Mat::from_fn(m, n, |_, _| {
             state = state

@@ -797,16 +797,10 @@ mod tests {
     //! The null-space basis on full-rank and rank-deficient constraint matrices.
     use super::*;
 
-    /// A q × r matrix of pseudo-random entries in (−1, 1) (a fixed linear congruential
-    /// sequence), with column `copy.1` replaced by column `copy.0` when given.
+    /// A q × r matrix of pseudo-random entries ([`crate::sdp::tests::matrix`]), with column
+    /// `copy.1` replaced by column `copy.0` when given.
     fn matrix(q: usize, r: usize, copy: Option<(usize, usize)>) -> Mat<f64> {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut m = Mat::from_fn(q, r, |_, _| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        });
+        let mut m = crate::sdp::tests::matrix(q, r, 7);
         if let Some((from, to)) = copy {
             for i in 0..q {
                 m[(i, to)] = m[(i, from)];
@@ -815,7 +809,7 @@ mod tests {
         m
     }
 
-    /// max |Eᵀ… | checks: ‖E N‖_max, ‖NᵀN − I‖_max.
+    /// ‖E N‖_max and ‖NᵀN − I‖_max.
     fn errors(et: &Mat<f64>, nb: &Mat<f64>) -> (f64, f64) {
         let en = mul(et.transpose(), nb.as_ref());
         let ntn = mul(nb.transpose(), nb.as_ref());
