@@ -10,7 +10,9 @@
 //!         [--formulations full,reduced] [--variants 0,1,2,3,4]
 //!
 //! (`--variants` picks rows of VARIANTS by index; qdldl, index 4, takes minutes at n ≥ 24.)
-//! Index 5 turns Clarabel's chordal decomposition off (the PSD cones here are dense).
+//! Index 5 turns Clarabel's chordal decomposition off (the PSD cones here are dense); index
+//! 6 is the block LDLᵀ KKT solver of vendor/clarabel (README.ngdctl.md), ngdctl's first
+//! step up to 8 states.
 //!
 //! Not a criterion bench: a few long solves per variant, medians printed as a table.
 
@@ -34,7 +36,7 @@ struct Variant {
     chordal: bool,
 }
 
-const VARIANTS: [Variant; 6] = [
+const VARIANTS: [Variant; 7] = [
     Variant {
         name: "baseline (faer, threads 0, refinement on)",
         threads: 0,
@@ -76,6 +78,13 @@ const VARIANTS: [Variant; 6] = [
         method: "faer",
         refinement: true,
         chordal: false,
+    },
+    Variant {
+        name: "direct_solve_method blocks",
+        threads: 0,
+        method: "blocks",
+        refinement: true,
+        chordal: true,
     },
 ];
 

@@ -170,10 +170,10 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
         hi - lo <= width * (1.0 + 1e-12) && width <= 1e-3 * hi && lo < hi,
         "({lo}, {hi}]"
     );
-    // A real minimum, as quoted in the README: 0.88922 (the numerical one without limits is
-    // 0.0038). 1e-3 allows for the solver's accuracy at the bracket's ends.
-    assert!((hi - 0.88922).abs() < 1e-3, "{hi}");
-    // README's K ≈ [5.30, −45.08, 2.68, −3.75] and ρ = 0.9428, to 2 % (the solver's point at
+    // A real minimum, as quoted in the README: 0.88916 (the numerical one without limits is
+    // 0.0034). 1e-3 allows for the solver's accuracy at the bracket's ends.
+    assert!((hi - 0.88916).abs() < 1e-3, "{hi}");
+    // README's K ≈ [5.28, −44.99, 2.67, −3.74] and ρ = 0.9428, to 2 % (the solver's point at
     // the bracket's end moves with the backend).
     let k: Vec<f64> = s["gain"][0]
         .as_array()
@@ -181,7 +181,7 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
         .iter()
         .map(|v| v.as_f64().unwrap())
         .collect();
-    for (got, quoted) in k.iter().zip([5.30, -45.08, 2.68, -3.75]) {
+    for (got, quoted) in k.iter().zip([5.28, -44.99, 2.67, -3.74]) {
         assert!((got - quoted).abs() <= 0.02 * quoted.abs(), "K {k:?}");
     }
     let rho = s["closed_loop_eigenvalues"][0]["abs"].as_f64().unwrap_or(f64::NAN);

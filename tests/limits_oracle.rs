@@ -17,9 +17,10 @@ use serde_json::Value;
 /// Neither lower end is certified: the fixture's bisection counts a step where Clarabel stops
 /// without a point as infeasible, and ngdctl's decides a step by a relaxation (every limit
 /// scaled by γ, min γ) and a feasibility walk; both can call a feasible λ near the minimum
-/// infeasible. Measured: ngdctl's λ lies 3.6e-5 (2 V), 9.2e-5 (5 V) and 1.5e-4 (10 V) above
-/// CVXPY's hi, and CVXPY's point at each hi passes ngdctl's own certificate
-/// (`cvxpy_points_certify_with_ngdctls_certificate`), so ngdctl's bracket misses the minimum
+/// infeasible. Measured: ngdctl's λ lies 3.6e-5 above (2 V), 3.0e-5 below (5 V) and 8.9e-5
+/// above (10 V) CVXPY's hi (1.5e-4 above at 10 V with Clarabel's faer KKT solver first), and
+/// CVXPY's point at each hi passes ngdctl's own certificate
+/// (`cvxpy_points_certify_with_ngdctls_certificate`), so ngdctl's bracket can miss the minimum
 /// by up to 9e-5 beyond its width there. This allowance is 2e-4.
 const BISECTION_GAP: f64 = 2e-4;
 

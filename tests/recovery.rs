@@ -144,7 +144,7 @@ fn fifty_random_plants_all_end_certified() {
 #[test]
 fn recovery_steps_are_recorded_in_summary_json() {
     let fx = fixture("random_plants.json");
-    let case = case(&fx, |c| c["family"] == "units" && c["n"] == 7);
+    let case = case(&fx, |c| c["family"] == "units" && c["n"] == 8);
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("p.toml"), toml(case)).unwrap();
     let o = run_in(
@@ -158,12 +158,12 @@ fn recovery_steps_are_recorded_in_summary_json() {
     let attempts = s["solver"]["attempts"].as_array().unwrap();
     assert!(attempts.len() >= 2, "{attempts:?}");
     assert_ne!(attempts[0]["status"], "Solved");
-    assert_eq!(attempts[0]["settings"]["label"], "faer");
+    assert_eq!(attempts[0]["settings"]["label"], "blocks");
     let last = attempts.last().unwrap();
     assert_eq!(last["certified"], true);
     assert_eq!(last["settings"]["balanced"], true);
     let t = last["scaling"]["t"].as_array().unwrap();
-    assert_eq!(t.len(), 7);
+    assert_eq!(t.len(), 8);
     assert!(
         t.iter().all(|x| x.as_f64().unwrap().log2().fract() == 0.0),
         "powers of two: {t:?}"

@@ -132,8 +132,8 @@ pub struct SolverConfig {
     pub label: &'static str,
     /// The solver that runs ("clarabel" or "ipm").
     pub solver: SolverChoice,
-    /// Clarabel's `direct_solve_method` ("faer" or "qdldl"); "faer" (its dense Cholesky)
-    /// for ngd-ipm.
+    /// Clarabel's `direct_solve_method` ("blocks", "faer" or "qdldl"); "faer" (its dense
+    /// Cholesky) for ngd-ipm.
     pub direct_solve_method: &'static str,
     /// Clarabel's `static_regularization_constant`, or ngd-ipm's `static_reg`.
     pub static_regularization_constant: f64,
@@ -144,7 +144,21 @@ pub struct SolverConfig {
     pub balanced: bool,
 }
 
+/// The largest state dimension n for which the `blocks` step runs. Its KKT solver
+/// (vendor/clarabel/README.ngdctl.md) factors the PSD cones' dense blocks first, each with
+/// (2n)(2n+1)/2 rows, and then a dense block of the variables and the zero cone's rows:
+/// faster than faer's sparse LDLᵀ for small n (Clarabel's build + solve 0.69× of faer's time
+/// at n = 4 and 0.66× at n = 8, full formulation: docs/benchmarks.md, round 5), but at
+/// n = 16 one solve takes 1.86 s (200 ms an iteration), and its dense storage grows as n⁴.
+pub const BLOCKS_MAX_STATES: usize = 8;
+
 impl SolverConfig {
+    /// Whether the step runs for a plant of `n` states (`blocks` only up to
+    /// [`BLOCKS_MAX_STATES`]).
+    pub fn runs_for(&self, n: usize) -> bool {
+        self.direct_solve_method != "blocks" || n <= BLOCKS_MAX_STATES
+    }
+
     /// Whether the step solved balanced data (its own balancing for ngd-ipm): a primal
     /// infeasibility certificate from such a step ends the retry sequence.
     pub fn on_balanced_data(&self) -> bool {
@@ -252,7 +266,8 @@ impl Attempt {
 }
 
 /// The documented retry sequence (docs/solver.md) for `first`, the solver tried first.
-/// Clarabel's steps: its defaults with the faer solver, the same on balanced data, then
+/// Clarabel's steps: its defaults with the block LDLᵀ KKT solver (small plants only,
+/// [`SolverConfig::runs_for`]), the same with faer's, the same on balanced data, then
 /// larger static regularisation (which cures NumericalError at the first iteration), qdldl,
 /// and regularisation on balanced data. ngd-ipm's one step ("ipm", its defaults) comes
 /// first with [`SolverChoice::Ipm`] and after Clarabel's steps with
@@ -277,6 +292,7 @@ pub fn retry_sequence(first: SolverChoice) -> Vec<SolverConfig> {
         balanced: false,
     };
     let clarabel = [
+        cfg("blocks", "blocks", 1e-8, 200, false),
         cfg("faer", "faer", 1e-8, 200, false),
         cfg("faer, balanced data", "faer", 1e-8, 200, true),
         cfg("faer, static regularization 1e-6", "faer", 1e-6, 400, false),
@@ -310,14 +326,29 @@ mod tests {
         };
         let clarabel = labels(SolverChoice::Clarabel);
         let ipm = labels(SolverChoice::Ipm);
-        assert_eq!(clarabel.len(), 7);
-        assert_eq!(clarabel[0], ("faer", SolverChoice::Clarabel));
-        assert_eq!(clarabel[6], ("ipm", SolverChoice::Ipm));
+        assert_eq!(clarabel.len(), 8);
+        assert_eq!(clarabel[0], ("blocks", SolverChoice::Clarabel));
+        assert_eq!(clarabel[1], ("faer", SolverChoice::Clarabel));
+        assert_eq!(clarabel[7], ("ipm", SolverChoice::Ipm));
         assert_eq!(ipm[0], ("ipm", SolverChoice::Ipm));
-        assert_eq!(ipm[1..], clarabel[..6]);
+        assert_eq!(ipm[1..], clarabel[..7]);
         let step = &retry_sequence(SolverChoice::Ipm)[0];
         assert!(!step.balanced && step.on_balanced_data());
         assert!(!retry_sequence(SolverChoice::Clarabel)[0].on_balanced_data());
+    }
+
+    #[test]
+    fn the_blocks_step_runs_for_small_plants_only() {
+        let seq = retry_sequence(SolverChoice::Clarabel);
+        let runs = |n| {
+            seq.iter()
+                .filter(|c| c.runs_for(n))
+                .map(|c| c.label)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(runs(BLOCKS_MAX_STATES)[..2], ["blocks", "faer"]);
+        assert_eq!(runs(BLOCKS_MAX_STATES + 1)[0], "faer");
+        assert_eq!(runs(BLOCKS_MAX_STATES + 1).len(), seq.len() - 1);
     }
 
     #[test]

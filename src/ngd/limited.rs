@@ -167,7 +167,8 @@ pub const AMBIGUOUS_GAMMA: f64 = 4.0;
 
 /// The [`Verdict`] at `params`: the relaxation's point decides when γ ≤ 1 (feasible) or
 /// γ > [`AMBIGUOUS_GAMMA`] (infeasible); in between, and when no step solves the
-/// relaxation, the first three Clarabel feasibility steps of the retry sequence and then
+/// relaxation, the first four Clarabel feasibility steps of the retry sequence (`blocks`
+/// for small plants, `faer`, `faer, balanced data`, `faer, static regularization 1e-6`) and then
 /// [`relaxed_design`] are tried, and a certified design makes it feasible. Clarabel's dual
 /// objective is no proof here: it matches the primal one to 1e-5 while the steps' optima
 /// differ (the infimum lies at unbounded Y, docs/solver.md). Adds the solves to `solves`.
@@ -179,7 +180,7 @@ pub fn decide(plant: &Plant, params: NgdParams, opts: &DesignOptions, solves: &m
         _ => {}
     }
     let balance = Scaling::balance(&plant.a, &plant.b, &plant.w);
-    let steps: Vec<SolverConfig> = retry_sequence(SolverChoice::Clarabel).into_iter().take(3).collect();
+    let steps: Vec<SolverConfig> = retry_sequence(SolverChoice::Clarabel).into_iter().take(4).collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, None)?;
     *solves += walk.attempts.len();
     if let Some(mut d) = walk.design.take() {

@@ -255,7 +255,7 @@ pub fn walk(
     };
     let mut infeasible = false;
     for cfg in steps {
-        if cfg.balanced && balance.is_identity() || infeasible && !cfg.on_balanced_data() {
+        if !cfg.runs_for(plant.n()) || cfg.balanced && balance.is_identity() || infeasible && !cfg.on_balanced_data() {
             continue;
         }
         let scaling = cfg.balanced.then_some(balance);
