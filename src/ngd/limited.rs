@@ -36,8 +36,9 @@ fn without(plant: &Plant, which: Which) -> Plant {
 /// certified at: (L1) then holds with a margin of about this relative size.
 pub const RELAXED_LAMBDA_MARGIN: f64 = 1e-6;
 
-/// The Clarabel steps that solve the relaxation: the first three of the retry sequence
-/// (defaults, balanced data, static regularisation 1e-6), named as such.
+/// The Clarabel steps that solve the relaxation: the retry sequence's `faer` steps with the
+/// defaults, on balanced data and with static regularisation 1e-6 (not `blocks`), named as
+/// such.
 pub fn relaxed_steps() -> Vec<SolverConfig> {
     retry_sequence(SolverChoice::Clarabel)
         .into_iter()
