@@ -10,9 +10,7 @@
 //!         [--formulations full,reduced] [--variants 0,1,2,3,4]
 //!
 //! (`--variants` picks rows of VARIANTS by index; qdldl, index 4, takes minutes at n ≥ 24.)
-//! Index 5 turns Clarabel's chordal decomposition off (the PSD cones here are dense); index
-//! 6 is the block LDLᵀ KKT solver of vendor/clarabel (README.ngdctl.md), ngdctl's first
-//! step up to 8 states.
+//! Index 5 turns Clarabel's chordal decomposition off (the PSD cones here are dense).
 //!
 //! Not a criterion bench: a few long solves per variant, medians printed as a table.
 
@@ -78,13 +76,6 @@ const VARIANTS: [Variant; 7] = [
         method: "faer",
         refinement: true,
         chordal: false,
-    },
-    Variant {
-        name: "direct_solve_method blocks",
-        threads: 0,
-        method: "blocks",
-        refinement: true,
-        chordal: true,
     },
 ];
 
@@ -197,8 +188,8 @@ fn main() {
             )
             .unwrap();
             let reg = match &d.attempts.last().unwrap().settings {
-                ngd::Step::Solver(cfg) => cfg.static_regularization_constant,
-                ngd::Step::Construction(_) => panic!("{}: no solver point", p.name),
+                ngd::Step::Clarabel(cfg) => cfg.static_regularization_constant,
+                other => panic!("{}: no Clarabel point ({})", p.name, other.label()),
             };
             let mut times = vec![Vec::new(); VARIANTS.len()];
             let mut last = vec![(String::new(), 0, false); VARIANTS.len()];

@@ -774,8 +774,8 @@ impl<'a> SolverReport<'a> {
                     solve_time_s: a.solve_time,
                     attempts,
                 },
-                Step::Solver(cfg) => SolverReport::Solver {
-                    name: cfg.solver.name(),
+                step => SolverReport::Solver {
+                    name: step.solver().map_or("none", crate::ngd::SolverChoice::name),
                     status: a.status,
                     iterations: a.iterations,
                     solve_time_s: a.solve_time,
@@ -813,7 +813,23 @@ pub struct NgdReport<'a> {
     /// `--lambda min` only: the bisection that found λ.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lambda_min_bisection: Option<MinLambdaReport<'a>>,
+    /// The question the design answers: `feasible` (Theorem 1 alone), `cost`, `effort` or
+    /// `fastest` (docs/theory.md (f)).
+    pub objective: &'static str,
+    /// For `feasible` and `fastest`: that the point depends on the solver and its settings;
+    /// for an optimum: that it is the program's optimum, the same from every solver.
+    pub objective_meaning: &'static str,
+    /// For `cost` and `effort`: what the objective achieved on the written numbers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub achieved: Option<&'a crate::ngd::Achieved>,
 }
+
+/// `objective_meaning` of a design that answers Theorem 1 alone.
+pub const FEASIBLE_MEANING: &str = "Theorem 1 alone is a feasibility problem: this gain is whichever feasible point the solver's path reached, so another solver, version or setting may return another gain for the same command (docs/theory.md (f)); --objective cost or effort asks a question with one answer";
+
+/// `objective_meaning` of an optimum.
+pub const OPTIMUM_MEANING: &str =
+    "the optimum of a stated conic program (docs/theory.md (f)): every solver returns the same design to its tolerance";
 
 impl<'a> NgdReport<'a> {
     /// The report of the certified design `d`.
@@ -829,6 +845,12 @@ impl<'a> NgdReport<'a> {
             formulation: d.formulation,
             note: NGD_NOTE,
             lambda_min_bisection: None,
+            objective: d.achieved.as_ref().map_or("feasible", |a| a.objective),
+            objective_meaning: match d.achieved {
+                Some(_) => OPTIMUM_MEANING,
+                None => FEASIBLE_MEANING,
+            },
+            achieved: d.achieved.as_ref(),
         }
     }
 }

@@ -84,7 +84,7 @@ fn a_failed_ipm_step_falls_back_to_clarabel() {
     assert_eq!(d.attempts[0].status, ngd::Status::MaxIterations);
     assert_eq!(d.attempts[0].iterations, 1);
     assert_eq!(d.attempts[0].certified, None);
-    assert_eq!(d.attempts[1].settings.label(), "blocks");
+    assert_eq!(d.attempts[1].settings.label(), "faer");
     assert_eq!(d.attempts[1].certified, Some(true));
 }
 

@@ -33,9 +33,6 @@ pub const PAPER_ALPHAS: [f64; 3] = [0.01, 0.018, 0.025];
 /// The paper's LQR weight pairs.
 pub const PAPER_LQR: [&str; 3] = ["Q=0.001I,R=100", "Q=I,R=1", "Q=5000I,R=0.001"];
 
-/// Weights of the quadratic-cost metric when `--cost` is not given.
-pub const DEFAULT_COST: &str = "Q=I,R=I";
-
 /// Default number of noise runs.
 pub const DEFAULT_RUNS: usize = 20;
 
@@ -59,8 +56,11 @@ pub struct CompareArgs {
     pub lqr: Vec<String>,
     /// Weights of the quadratic-cost metric Σ xᵀQx + 2xᵀNu + uᵀRu, same syntax as --lqr
     /// (including full matrices, @FILE and a plant file's NAME).
-    #[arg(long, value_name = "SPEC", default_value = DEFAULT_COST)]
+    /// With `--objective cost` they are also the weights the NGD designs minimise.
+    #[arg(long, value_name = "SPEC", default_value = design::DEFAULT_COST)]
     pub cost: String,
+    #[command(flatten)]
+    pub objective: design::ObjectiveArg,
     #[command(flatten)]
     pub riccati: RiccatiArg,
     /// Also simulate x[k+1] = (A+BK) x[k] + w[k], w ~ N(0, W), from x[0] = 0 for --steps
@@ -125,17 +125,6 @@ impl Entry {
     }
 }
 
-/// Maps a weight-spec error of `--cost` to name the right flag (the parser says `--lqr`).
-fn cost_error(e: Error) -> Error {
-    match e {
-        Error::Usage(m) => Error::Usage(match m.strip_prefix("--lqr ") {
-            Some(rest) => format!("--cost {rest}"),
-            None => format!("--cost: {m}"),
-        }),
-        e => e,
-    }
-}
-
 /// Checks and de-duplicates the α list (the paper's set when empty).
 fn alphas(given: &[f64], lambda: f64) -> Result<Vec<NgdParams>> {
     let list: &[f64] = if given.is_empty() { &PAPER_ALPHAS } else { given };
@@ -181,7 +170,12 @@ impl CompareRun {
             args.lqr.clone()
         };
         let specs = lqr::parse_specs(&raw)?;
-        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(cost_error)?;
+        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(design::cost_error)?;
+        if args.objective.name == design::ObjectiveName::Fastest {
+            return Err(Error::Usage(
+                "--objective fastest: compare designs every controller at one λ; ask for the smallest λ with `ngdctl design --objective fastest`".into(),
+            ));
+        }
         if args.noise && !(1..=MAX_RUNS).contains(&args.runs) {
             return Err(Error::Usage(format!(
                 "--runs: must be between 1 and {MAX_RUNS}, got {}",
@@ -192,13 +186,17 @@ impl CompareRun {
             return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
         }
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
-        let cost = cost_spec.resolve(&plant).map_err(cost_error)?;
+        let cost = cost_spec.resolve(&plant).map_err(design::cost_error)?;
         let noise = args.noise.then_some(NoiseOptions {
             seed: args.seed,
             runs: args.runs,
             steps: output.steps,
         });
-        let opts = options::design_options(args.solver, None, false, output.progress);
+        let mut opts = options::design_options(args.solver, None, false, output.progress);
+        opts.objective = match args.objective.name {
+            design::ObjectiveName::Cost => ngd::Objective::Cost(cost.clone()),
+            name => design::objective(name, None, &plant)?,
+        };
         Ok(CompareRun {
             plant,
             params,
@@ -239,7 +237,8 @@ fn controllers(run: &CompareRun) -> Result<Vec<Entry>> {
     let mut entries = Vec::new();
     for p in &run.params {
         let d = ngd::design(plant, *p, &run.opts)?;
-        entries.push(entry(run, design::folder_name(*p), Controller::Ngd(Box::new(d)))?);
+        let label = design::folder_name(*p, design::objective_name(&d));
+        entries.push(entry(run, label, Controller::Ngd(Box::new(d)))?);
     }
     for c in lqrs {
         entries.push(entry(run, lqr::folder_name(&c.spec), Controller::Lqr(Box::new(c)))?);

@@ -64,21 +64,106 @@ pub fn shows_progress(common: &Common) -> bool {
     std::io::stderr().is_terminal() && !common.quiet && !matches!(common.format, super::Format::Json)
 }
 
-/// The folder of a design, `ngd-alpha-<α>[-lambda-<λ>]` (λ only when not the default); also
-/// its label in figures and in compare's tables.
-pub fn folder_name(p: NgdParams) -> String {
-    let mut name = format!("ngd-alpha-{}", crate::format::shortest(p.alpha));
+/// `--objective`, shared by `design`, `sweep` and `compare`.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct ObjectiveArg {
+    /// What the design answers (docs/theory.md (f)): `feasible`, Theorem 1 alone (the paper's
+    /// program: whichever feasible point the solver reaches, so it depends on the solver);
+    /// `cost`, the smallest guaranteed stationary cost E[x'Qx + 2x'Nu + u'Ru] under --cost
+    /// (an optimum, the same from every solver); `effort`, the smallest guaranteed peak of
+    /// every input over the x0 set, in units of its limit; `fastest`, the smallest λ under
+    /// the limits (as --lambda min; without limits there is no finite answer).
+    #[arg(long = "objective", id = "objective", value_enum, default_value_t = ObjectiveName::Feasible)]
+    pub name: ObjectiveName,
+}
+
+/// `--objective`'s values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObjectiveName {
+    /// Theorem 1 alone (the paper's point; solver-dependent).
+    Feasible,
+    /// The smallest guaranteed stationary cost under --cost.
+    Cost,
+    /// The smallest guaranteed peak input over the x0 set.
+    Effort,
+    /// The smallest λ under the limits.
+    Fastest,
+}
+
+/// The library objective of `name` (`fastest` is a bisection over `feasible` designs),
+/// with the cost weights resolved for `plant` from `cost` (default [`DEFAULT_COST`]).
+pub fn objective(name: ObjectiveName, cost: Option<&str>, plant: &Plant) -> crate::error::Result<ngd::Objective> {
+    use crate::error::Error;
+    if cost.is_some() && name != ObjectiveName::Cost {
+        return Err(Error::Usage(format!(
+            "--cost: weights the cost objective, but --objective is {}; add --objective cost",
+            name.as_str()
+        )));
+    }
+    Ok(match name {
+        ObjectiveName::Feasible | ObjectiveName::Fastest => ngd::Objective::Feasible,
+        ObjectiveName::Effort => ngd::Objective::Effort,
+        ObjectiveName::Cost => ngd::Objective::Cost(cost_weights(cost.unwrap_or(DEFAULT_COST), plant)?),
+    })
+}
+
+impl ObjectiveName {
+    /// Its name on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ObjectiveName::Feasible => "feasible",
+            ObjectiveName::Cost => "cost",
+            ObjectiveName::Effort => "effort",
+            ObjectiveName::Fastest => "fastest",
+        }
+    }
+}
+
+/// Weights of the cost objective (and compare's cost metric) when `--cost` is not given.
+pub const DEFAULT_COST: &str = "Q=I,R=I";
+
+/// `--cost SPEC` resolved for the plant, errors naming `--cost` (the parser says `--lqr`).
+pub fn cost_weights(spec: &str, plant: &Plant) -> crate::error::Result<crate::riccati::LqrWeights> {
+    let parsed = crate::weights::parse_weight_spec(spec).map_err(cost_error)?;
+    parsed.resolve(plant).map_err(cost_error)
+}
+
+/// Maps a weight-spec error to name `--cost` instead of `--lqr`.
+pub fn cost_error(e: crate::error::Error) -> crate::error::Error {
+    use crate::error::Error;
+    match e {
+        Error::Usage(m) => Error::Usage(match m.strip_prefix("--lqr") {
+            Some(rest) => format!("--cost{rest}"),
+            None => format!("--cost: {m}"),
+        }),
+        other => other,
+    }
+}
+
+/// The folder of a design, `ngd[-<objective>]-alpha-<α>[-lambda-<λ>]` (the objective for an
+/// optimum, λ only when not the default); also its label in figures and in compare's tables.
+pub fn folder_name(p: NgdParams, objective: &str) -> String {
+    let prefix = match objective {
+        "feasible" => "ngd".to_string(),
+        name => format!("ngd-{name}"),
+    };
+    let mut name = format!("{prefix}-alpha-{}", crate::format::shortest(p.alpha));
     if p.lambda != ngd::DEFAULT_LAMBDA {
         name += &format!("-lambda-{}", crate::format::shortest(p.lambda));
     }
     name
 }
 
+/// The objective a design answered ("feasible" for Theorem 1 alone).
+pub fn objective_name(d: &NgdDesign) -> &'static str {
+    d.achieved.as_ref().map_or("feasible", |a| a.objective)
+}
+
 /// Files and summary fields of an NGD design.
 pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerResult<'a> {
     ControllerResult {
         plant,
-        label: folder_name(d.params),
+        label: folder_name(d.params, objective_name(d)),
         contraction_radius: Some(d.params.lambda.sqrt()),
         k: &d.k,
         eigenvalues: &d.eigenvalues,
@@ -95,6 +180,36 @@ pub fn controller_result<'a>(plant: &'a Plant, d: &'a NgdDesign) -> ControllerRe
     }
 }
 
+/// The objective lines of a design's report: the question it answers and what it achieved.
+pub fn objective_text(plant: &Plant, d: &NgdDesign) -> String {
+    let Some(a) = &d.achieved else {
+        return format!("objective: feasible. {}\n", crate::report::FEASIBLE_MEANING);
+    };
+    let mut s = format!("objective: {} ({})\n", a.objective, crate::report::OPTIMUM_MEANING);
+    if let Some(c) = &a.cost {
+        s += &format!(
+            "  guaranteed stationary cost E[x'Qx + 2x'Nu + u'Ru] <= {} (the bound minimised; {}x the true cost)\n  true stationary cost of this gain (from Sigma_inf): {}\n  LQR optimum for the same weights, tr(P W): {}; price of the NGD structure (true / LQR): {}\n",
+            crate::format::sig(c.bound),
+            crate::format::sig(c.bound_over_true),
+            crate::format::sig(c.true_cost),
+            crate::format::sig(c.lqr_optimum),
+            crate::format::sig(c.price),
+        );
+    }
+    if let Some(e) = &a.effort {
+        for (i, (peak, scale)) in e.guaranteed_peak.iter().zip(&e.scales).enumerate() {
+            s += &format!(
+                "  guaranteed peak |{}| <= {} over every noise-free trajectory from the x0 set ({} of its scale {})\n",
+                plant.inputs[i],
+                crate::format::sig(*peak),
+                crate::format::sig(peak / scale),
+                crate::format::sig(*scale),
+            );
+        }
+    }
+    s
+}
+
 /// The human-readable report of a certified design.
 pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     let c = &d.certificate;
@@ -105,6 +220,7 @@ pub fn text(plant: &Plant, d: &NgdDesign, dir: &std::path::Path) -> String {
     s += "gain K (u = K x; MATLAB/python-control dlqr use u = -K x):\n";
     s += &outputs::matrix_table(&plant.inputs, &plant.states, &d.k);
     s += &format!("closed-loop eigenvalues: {}\n", outputs::eigen_list(&d.eigenvalues));
+    s += &objective_text(plant, d);
     s += &format!("certificate: {}\n", if c.passed { "PASSED" } else { "FAILED" });
     for ch in &c.checks {
         s += &check_line(ch, CHECK_NAME_WIDTH);
@@ -160,10 +276,10 @@ fn method_line(a: &ngd::Attempt, attempts: usize) -> String {
             if con.balanced { ", built in balanced units" } else { "" },
             a.solve_time * 1e3
         ),
-        ngd::Step::Solver(cfg) => format!(
+        step => format!(
             "solver: {} ({}), {}, {} iterations, {:.1} ms",
-            cfg.solver.name(),
-            cfg.label,
+            step.solver().map_or("none", ngd::SolverChoice::name),
+            step.label(),
             a.status,
             a.iterations,
             a.solve_time * 1e3

@@ -58,8 +58,8 @@ fn eigen_pairs(d: &NgdDesign) -> Vec<(nalgebra::Complex<f64>, f64)> {
 fn method(p: &GridPoint) -> Option<&'static str> {
     let d = p.outcome.as_ref().ok()?;
     Some(match d.attempts.last().map(|a| &a.settings) {
-        Some(ngd::Step::Solver(cfg)) if cfg.solver == ngd::SolverChoice::Ipm => "ipm",
-        Some(ngd::Step::Solver(_)) => "clarabel",
+        Some(ngd::Step::Ipm(_)) => "ipm",
+        Some(ngd::Step::Clarabel(_)) => "clarabel",
         _ => "constructive",
     })
 }

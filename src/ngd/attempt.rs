@@ -125,45 +125,55 @@ impl SolverChoice {
     }
 }
 
-/// One solver configuration of the retry sequence.
-#[derive(Debug, Clone, Serialize)]
-pub struct SolverConfig {
-    /// The step's name, as listed in docs/solver.md.
-    pub label: &'static str,
-    /// The solver that runs ("clarabel" or "ipm").
-    pub solver: SolverChoice,
-    /// Clarabel's `direct_solve_method` ("blocks", "faer" or "qdldl"); "faer" (its dense
-    /// Cholesky) for ngd-ipm.
-    pub direct_solve_method: &'static str,
-    /// Clarabel's `static_regularization_constant`, or ngd-ipm's `static_reg`.
-    pub static_regularization_constant: f64,
-    /// The solver's iteration limit.
-    pub max_iter: u32,
-    /// Whether the data is rescaled first ([`Scaling::balance`], exact). Always false for
-    /// ngd-ipm, which balances the data itself (exactly, in powers of two).
-    pub balanced: bool,
+/// Clarabel's KKT solver (its `direct_solve_method` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kkt {
+    /// faer's sparse supernodal LDLᵀ: Clarabel's fastest here.
+    Faer,
+    /// QDLDL: another elimination order, a different rounding path.
+    Qdldl,
 }
 
-/// The largest state dimension n for which the `blocks` step runs. Its KKT solver
-/// (vendor/clarabel/README.ngdctl.md) factors the PSD cones' dense blocks first, each with
-/// (2n)(2n+1)/2 rows, and then a dense block of the variables and the zero cone's rows:
-/// faster than faer's sparse LDLᵀ for small n (Clarabel's build + solve 0.69× of faer's time
-/// at n = 4 and 0.66× at n = 8, full formulation: docs/benchmarks.md, round 5), but at
-/// n = 16 one solve takes 1.86 s (200 ms an iteration), and its dense storage grows as n⁴.
-pub const BLOCKS_MAX_STATES: usize = 8;
-
-impl SolverConfig {
-    /// Whether the step runs for a plant of `n` states (`blocks` only up to
-    /// [`BLOCKS_MAX_STATES`]).
-    pub fn runs_for(&self, n: usize) -> bool {
-        self.direct_solve_method != "blocks" || n <= BLOCKS_MAX_STATES
+impl Kkt {
+    /// Clarabel's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kkt::Faer => "faer",
+            Kkt::Qdldl => "qdldl",
+        }
     }
+}
 
-    /// Whether the step solved balanced data (its own balancing for ngd-ipm): a primal
-    /// infeasibility certificate from such a step ends the retry sequence.
-    pub fn on_balanced_data(&self) -> bool {
-        self.balanced || self.solver == SolverChoice::Ipm
-    }
+/// A Clarabel step of the retry sequence: Clarabel's defaults but for these settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClarabelStep {
+    /// The step's name, as listed in docs/solver.md.
+    pub label: String,
+    /// Clarabel's `direct_solve_method`.
+    pub direct_solve_method: Kkt,
+    /// Clarabel's `static_regularization_constant`.
+    pub static_regularization_constant: f64,
+    /// Clarabel's `max_iter`.
+    pub max_iter: u32,
+    /// Whether the data is rescaled first ([`Scaling::balance`], exact).
+    pub balanced: bool,
+    /// Whether the step also decides feasibility under limits: it solves the relaxation of
+    /// the limits ([`super::limited::relaxed_steps`]) and the feasibility checks of
+    /// [`super::limited::decide`].
+    pub decides_limits: bool,
+}
+
+/// An ngd-ipm step of the retry sequence. ngd-ipm balances the data itself (exactly, in
+/// powers of two), so no step asks for it.
+#[derive(Debug, Clone, Serialize)]
+pub struct IpmStep {
+    /// The step's name, as listed in docs/solver.md.
+    pub label: String,
+    /// ngd-ipm's `static_reg`: the diagonal added to its Schur complement.
+    pub static_reg: f64,
+    /// ngd-ipm's `max_iter`.
+    pub max_iter: u32,
 }
 
 /// A solver-free step: a point built from a gain by docs/theory.md (c)'s construction.
@@ -176,19 +186,21 @@ pub struct Construction {
     /// The closed-loop poles placed, ascending (empty for a given gain). They depend on λ
     /// only, so the constructed gain does not depend on α.
     pub poles: Vec<f64>,
-    /// Always "none": no solver runs.
-    pub solver: &'static str,
     /// Whether the gain and point were built in balanced units and mapped back exactly.
     pub balanced: bool,
 }
 
-/// What was run in one attempt: a solver configuration or a construction.
+/// One step of the retry policy (docs/solver.md): what runs, with which settings. In
+/// summary.json the key `solver` names the kind: "clarabel", "ipm" or "none".
 #[derive(Debug, Clone, Serialize)]
-#[serde(untagged)]
+#[serde(tag = "solver", rename_all = "lowercase")]
 pub enum Step {
-    /// A solve of the conic program (Clarabel or ngd-ipm).
-    Solver(SolverConfig),
+    /// A solve of the conic program by Clarabel.
+    Clarabel(ClarabelStep),
+    /// A solve of the conic program by ngd-ipm.
+    Ipm(IpmStep),
     /// A solver-free construction.
+    #[serde(rename = "none")]
     Construction(Construction),
 }
 
@@ -196,16 +208,41 @@ impl Step {
     /// The step's name.
     pub fn label(&self) -> &str {
         match self {
-            Step::Solver(c) => c.label,
+            Step::Clarabel(c) => &c.label,
+            Step::Ipm(c) => &c.label,
             Step::Construction(c) => &c.label,
         }
     }
-    /// Whether the step ran on balanced data.
+    /// Whether the step ran on data it balanced first (ngd-ipm always balances its own).
     pub fn balanced(&self) -> bool {
         match self {
-            Step::Solver(c) => c.balanced,
+            Step::Clarabel(c) => c.balanced,
+            Step::Ipm(_) => false,
             Step::Construction(c) => c.balanced,
         }
+    }
+    /// The solver that ran, None for a construction.
+    pub fn solver(&self) -> Option<SolverChoice> {
+        match self {
+            Step::Clarabel(_) => Some(SolverChoice::Clarabel),
+            Step::Ipm(_) => Some(SolverChoice::Ipm),
+            Step::Construction(_) => None,
+        }
+    }
+    /// Whether the step can solve the program of `objective`: every step solves Theorem 1
+    /// alone; the objective programs are solved by Clarabel on the plant's own data and by
+    /// ngd-ipm (a construction builds no optimum).
+    pub fn supports(&self, objective: &super::Objective) -> bool {
+        match self {
+            Step::Clarabel(c) => !objective.is_optimum() || !c.balanced,
+            Step::Ipm(_) => !objective.is_optimum(),
+            Step::Construction(_) => !objective.is_optimum(),
+        }
+    }
+    /// Whether the step solved balanced data (its own balancing for ngd-ipm): a primal
+    /// infeasibility certificate from such a step ends the retry sequence.
+    pub fn on_balanced_data(&self) -> bool {
+        matches!(self, Step::Ipm(_)) || self.balanced()
     }
 }
 
@@ -227,13 +264,16 @@ pub struct Attempt {
     /// The exact rescaling the step worked in, for a balanced step (the point was mapped
     /// back before certification on the original data).
     pub scaling: Option<Scaling>,
+    /// The program's objective at the returned point, as the solver reports it (None for
+    /// Theorem 1 alone and for a step without a point).
+    pub objective_value: Option<f64>,
 }
 
 impl Attempt {
-    /// The record of a solver step that ran `cfg` for `iterations` since `started`, before the
+    /// The record of a solver step that ran for `iterations` since `started`, before the
     /// certificate has judged its point (`certified` is set by the caller).
     pub fn of_solver_step(
-        cfg: &SolverConfig,
+        step: &Step,
         status: Status,
         iterations: u32,
         started: std::time::Instant,
@@ -241,19 +281,20 @@ impl Attempt {
         scaling: Option<Scaling>,
     ) -> Self {
         Attempt {
-            settings: Step::Solver(cfg.clone()),
+            settings: step.clone(),
             status,
             iterations,
             solve_time: started.elapsed().as_secs_f64(),
             certified: None,
             failure,
             scaling,
+            objective_value: None,
         }
     }
 
     /// Whether the point came from a solver (false for a construction).
     pub fn from_solver(&self) -> bool {
-        matches!(self.settings, Step::Solver(_))
+        self.settings.solver().is_some()
     }
     /// "label → status", with ", balanced data" for a balanced construction (a solver
     /// step's label already says so).
@@ -265,45 +306,46 @@ impl Attempt {
     }
 }
 
-/// The documented retry sequence (docs/solver.md) for `first`, the solver tried first.
-/// Clarabel's steps: its defaults with the block LDLᵀ KKT solver (small plants only,
-/// [`SolverConfig::runs_for`]), the same with faer's, the same on balanced data, then
-/// larger static regularisation (which cures NumericalError at the first iteration), qdldl,
-/// and regularisation on balanced data. ngd-ipm's one step ("ipm", its defaults) comes
-/// first with [`SolverChoice::Ipm`] and after Clarabel's steps with
-/// [`SolverChoice::Clarabel`]. A balanced step whose scaling is the identity is skipped.
-/// After the sequence, a design tries the solver-free points of [`super::construction`].
-pub fn retry_sequence(first: SolverChoice) -> Vec<SolverConfig> {
-    let cfg = |label, direct_solve_method, static_regularization_constant, max_iter, balanced| SolverConfig {
-        label,
-        solver: SolverChoice::Clarabel,
-        direct_solve_method,
-        static_regularization_constant,
-        max_iter,
-        balanced,
+/// The retry policy (docs/solver.md): the solver steps in the order they are tried, for
+/// `first`, the solver tried first. Clarabel's steps: its defaults (faer's KKT solver), the
+/// same on balanced data, larger static regularisation (which cures NumericalError at the
+/// first iteration), qdldl, and regularisation on balanced data; the three marked
+/// `decides_limits` also decide feasibility under limits. ngd-ipm's one step ("ipm", its
+/// defaults) comes first with [`SolverChoice::Ipm`] and after Clarabel's with
+/// [`SolverChoice::Clarabel`]. This function is the one owner of the order: callers that
+/// need a subset filter by kind or by a step's own fields, never by position or label.
+/// A balanced step whose scaling is the identity is skipped ([`super::solve::walk`]); after
+/// the sequence a design tries the solver-free points of [`super::construction`].
+pub fn retry_sequence(first: SolverChoice) -> Vec<Step> {
+    let clarabel = |label: &str, kkt, reg, max_iter, balanced, decides_limits| {
+        Step::Clarabel(ClarabelStep {
+            label: label.to_string(),
+            direct_solve_method: kkt,
+            static_regularization_constant: reg,
+            max_iter,
+            balanced,
+            decides_limits,
+        })
     };
     let defaults = ngd_ipm::Settings::default();
-    let ipm = SolverConfig {
-        label: "ipm",
-        solver: SolverChoice::Ipm,
-        direct_solve_method: "faer",
-        static_regularization_constant: defaults.static_reg,
+    let ipm = Step::Ipm(IpmStep {
+        label: "ipm".to_string(),
+        static_reg: defaults.static_reg,
         max_iter: defaults.max_iter,
-        balanced: false,
-    };
+    });
     let clarabel = [
-        cfg("blocks", "blocks", 1e-8, 200, false),
-        cfg("faer", "faer", 1e-8, 200, false),
-        cfg("faer, balanced data", "faer", 1e-8, 200, true),
-        cfg("faer, static regularization 1e-6", "faer", 1e-6, 400, false),
-        cfg("faer, static regularization 1e-4", "faer", 1e-4, 400, false),
-        cfg("qdldl, static regularization 1e-6", "qdldl", 1e-6, 400, false),
-        cfg(
+        clarabel("faer", Kkt::Faer, 1e-8, 200, false, true),
+        clarabel("faer, balanced data", Kkt::Faer, 1e-8, 200, true, true),
+        clarabel("faer, static regularization 1e-6", Kkt::Faer, 1e-6, 400, false, true),
+        clarabel("faer, static regularization 1e-4", Kkt::Faer, 1e-4, 400, false, false),
+        clarabel("qdldl, static regularization 1e-6", Kkt::Qdldl, 1e-6, 400, false, false),
+        clarabel(
             "faer, balanced data, static regularization 1e-6",
-            "faer",
+            Kkt::Faer,
             1e-6,
             400,
             true,
+            false,
         ),
     ];
     match first {
@@ -321,34 +363,30 @@ mod tests {
         let labels = |s: SolverChoice| {
             retry_sequence(s)
                 .iter()
-                .map(|c| (c.label, c.solver))
+                .map(|c| (c.label().to_string(), c.solver()))
                 .collect::<Vec<_>>()
         };
         let clarabel = labels(SolverChoice::Clarabel);
         let ipm = labels(SolverChoice::Ipm);
-        assert_eq!(clarabel.len(), 8);
-        assert_eq!(clarabel[0], ("blocks", SolverChoice::Clarabel));
-        assert_eq!(clarabel[1], ("faer", SolverChoice::Clarabel));
-        assert_eq!(clarabel[7], ("ipm", SolverChoice::Ipm));
-        assert_eq!(ipm[0], ("ipm", SolverChoice::Ipm));
-        assert_eq!(ipm[1..], clarabel[..7]);
+        assert_eq!(clarabel.len(), 7);
+        assert_eq!(clarabel[0], ("faer".to_string(), Some(SolverChoice::Clarabel)));
+        assert_eq!(clarabel[6], ("ipm".to_string(), Some(SolverChoice::Ipm)));
+        assert_eq!(ipm[0], ("ipm".to_string(), Some(SolverChoice::Ipm)));
+        assert_eq!(ipm[1..], clarabel[..6]);
         let step = &retry_sequence(SolverChoice::Ipm)[0];
-        assert!(!step.balanced && step.on_balanced_data());
+        assert!(!step.balanced() && step.on_balanced_data());
         assert!(!retry_sequence(SolverChoice::Clarabel)[0].on_balanced_data());
     }
 
     #[test]
-    fn the_blocks_step_runs_for_small_plants_only() {
+    fn steps_serialise_with_their_kind_as_the_solver_key() {
         let seq = retry_sequence(SolverChoice::Clarabel);
-        let runs = |n| {
-            seq.iter()
-                .filter(|c| c.runs_for(n))
-                .map(|c| c.label)
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(runs(BLOCKS_MAX_STATES)[..2], ["blocks", "faer"]);
-        assert_eq!(runs(BLOCKS_MAX_STATES + 1)[0], "faer");
-        assert_eq!(runs(BLOCKS_MAX_STATES + 1).len(), seq.len() - 1);
+        let first = serde_json::to_value(&seq[0]).unwrap();
+        assert_eq!(first["solver"], "clarabel");
+        assert_eq!(first["direct_solve_method"], "faer");
+        let ipm = serde_json::to_value(&seq[6]).unwrap();
+        assert_eq!(ipm["solver"], "ipm");
+        assert!(ipm.get("direct_solve_method").is_none(), "{ipm}");
     }
 
     #[test]

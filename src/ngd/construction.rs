@@ -255,6 +255,7 @@ pub fn attempt(
             Ok(Ok(_)) => None,
         },
         scaling: scaling.cloned(),
+        objective_value: None,
     };
     attempt.solve_time = t0.elapsed().as_secs_f64();
     let design = judged.ok().and_then(Result::ok).map(|mut d| {
@@ -289,7 +290,6 @@ pub fn fallback(
                 label: set.label.to_string(),
                 method: "pole placement",
                 poles,
-                solver: "none",
                 balanced: scaling.is_some(),
             };
             let k = gain.as_ref().ok_or(

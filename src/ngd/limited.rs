@@ -13,7 +13,7 @@ use super::certificate::{LimitProblem, Which};
 use super::recovery::Scaling;
 use super::solve::Relaxed;
 use super::{feasibility, solve_refined, DesignOptions, Feasibility, MinLambda, MinLambdaKind, NgdDesign, NgdParams};
-use super::{retry_sequence, solve, Attempt, SolverChoice, SolverConfig, Variables, MAX_LAMBDA};
+use super::{retry_sequence, solve, Attempt, ClarabelStep, SolverChoice, Step, Variables, MAX_LAMBDA};
 use crate::error::{Error, Result};
 use crate::plant::Plant;
 
@@ -36,20 +36,27 @@ fn without(plant: &Plant, which: Which) -> Plant {
 /// certified at: (L1) then holds with a margin of about this relative size.
 pub const RELAXED_LAMBDA_MARGIN: f64 = 1e-6;
 
-/// The Clarabel steps that solve the relaxation: the retry sequence's `faer` steps with the
-/// defaults, on balanced data and with static regularisation 1e-6 (not `blocks`), named as
-/// such.
-pub fn relaxed_steps() -> Vec<SolverConfig> {
+/// The Clarabel steps of the retry sequence that decide limits
+/// ([`ClarabelStep::decides_limits`]), in order: Clarabel's defaults, on balanced data and
+/// with static regularisation 1e-6.
+fn limit_steps() -> Vec<ClarabelStep> {
     retry_sequence(SolverChoice::Clarabel)
         .into_iter()
-        .filter_map(|mut c| {
-            c.label = match c.label {
-                "faer" => "faer, relaxed limits (min gamma)",
-                "faer, balanced data" => "faer, balanced data, relaxed limits (min gamma)",
-                "faer, static regularization 1e-6" => "faer, static regularization 1e-6, relaxed limits (min gamma)",
-                _ => return None,
-            };
-            Some(c)
+        .filter_map(|s| match s {
+            Step::Clarabel(c) if c.decides_limits => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The Clarabel steps that solve the relaxation: those of [`limit_steps`], each labelled
+/// "…, relaxed limits (min gamma)".
+pub fn relaxed_steps() -> Vec<ClarabelStep> {
+    limit_steps()
+        .into_iter()
+        .map(|c| ClarabelStep {
+            label: format!("{}, relaxed limits (min gamma)", c.label),
+            ..c
         })
         .collect()
 }
@@ -168,8 +175,8 @@ pub const AMBIGUOUS_GAMMA: f64 = 4.0;
 
 /// The [`Verdict`] at `params`: the relaxation's point decides when γ ≤ 1 (feasible) or
 /// γ > [`AMBIGUOUS_GAMMA`] (infeasible); in between, and when no step solves the
-/// relaxation, the first four Clarabel feasibility steps of the retry sequence (`blocks`
-/// for small plants, `faer`, `faer, balanced data`, `faer, static regularization 1e-6`) and then
+/// relaxation, the Clarabel feasibility steps that decide limits ([`limit_steps`]: `faer`,
+/// `faer, balanced data`, `faer, static regularization 1e-6`) and then
 /// [`relaxed_design`] are tried, and a certified design makes it feasible. Clarabel's dual
 /// objective is no proof here: it matches the primal one to 1e-5 while the steps' optima
 /// differ (the infimum lies at unbounded Y, docs/solver.md). Adds the solves to `solves`.
@@ -181,7 +188,7 @@ pub fn decide(plant: &Plant, params: NgdParams, opts: &DesignOptions, solves: &m
         _ => {}
     }
     let balance = Scaling::balance(&plant.a, &plant.b, &plant.w);
-    let steps: Vec<SolverConfig> = retry_sequence(SolverChoice::Clarabel).into_iter().take(4).collect();
+    let steps: Vec<Step> = limit_steps().into_iter().map(Step::Clarabel).collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, None)?;
     *solves += walk.attempts.len();
     if let Some(mut d) = walk.design.take() {
@@ -323,7 +330,10 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
     // verdicts stay Clarabel's); a failed attempt is listed before the design's own.
     let mut ipm_attempts = Vec::new();
     if opts.solver == SolverChoice::Ipm {
-        let steps: Vec<SolverConfig> = retry_sequence(SolverChoice::Ipm).into_iter().take(1).collect();
+        let steps: Vec<Step> = retry_sequence(SolverChoice::Ipm)
+            .into_iter()
+            .filter(|s| matches!(s, Step::Ipm(_)))
+            .collect();
         let balance = Scaling::balance(&plant.a, &plant.b, &plant.w);
         let mut walk = solve::walk(plant, NgdParams::new(alpha, hi)?, opts, &steps, &balance, None)?;
         solves += walk.attempts.len();

@@ -13,6 +13,7 @@ pub mod attempt;
 pub mod certificate;
 pub mod construction;
 pub mod limited;
+pub mod objective;
 pub mod polish;
 pub mod progress;
 pub mod recovery;
@@ -20,7 +21,8 @@ pub mod sdp;
 pub mod solve;
 pub mod sweep;
 
-pub use attempt::{retry_sequence, Attempt, Construction, SolverChoice, SolverConfig, Status, Step};
+pub use attempt::{retry_sequence, Attempt, ClarabelStep, Construction, IpmStep, Kkt, SolverChoice, Status, Step};
+pub use objective::{Achieved, Objective};
 pub use polish::polish;
 pub use sdp::Formulation;
 pub use solve::solve;
@@ -102,6 +104,8 @@ pub struct NgdDesign {
     pub attempts: Vec<Attempt>,
     /// The conic program that was solved.
     pub formulation: Formulation,
+    /// What the design's objective achieved (None for [`Objective::Feasible`]).
+    pub achieved: Option<Achieved>,
 }
 
 /// Options for [`design`] and [`certify_gain`].
@@ -140,6 +144,11 @@ pub struct DesignOptions {
     /// ngd-ipm's iteration limit, when not its default (200); for tests that make its step
     /// fail.
     pub ipm_max_iter: Option<u32>,
+    /// What the design optimises ([`Objective`]; default [`Objective::Feasible`], Theorem 1
+    /// alone). An optimum is solved in the reduced form by the steps that support it
+    /// ([`Step::supports`]) and never ends with the solver-free construction (a constructed
+    /// point is not the optimum).
+    pub objective: Objective,
     /// Show each solver step's progress on stderr ([`progress::Progress`]: solver, step
     /// label, iteration, residuals, gap, elapsed time) once it has run for
     /// [`PROGRESS_AFTER`], for Clarabel's and ngd-ipm's steps and the relaxation solves of
@@ -164,6 +173,7 @@ impl Default for DesignOptions {
             solver: SolverChoice::Clarabel,
             ipm_max_iter: None,
             progress: false,
+            objective: Objective::Feasible,
         }
     }
 }
@@ -190,7 +200,13 @@ pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<
         Err(e @ (Error::Infeasible(_) | Error::SolverFailed(_) | Error::CertificateFailed(_)))
             if plant.limits.is_active() =>
         {
-            Err(limited::explain_infeasible(plant, params, opts, e)?)
+            // The explanation is about Theorem 1's feasible set under the limits, which every
+            // objective shares.
+            let feasible = DesignOptions {
+                objective: Objective::Feasible,
+                ..opts.clone()
+            };
+            Err(limited::explain_infeasible(plant, params, &feasible, e)?)
         }
         other => other,
     }
@@ -262,7 +278,6 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
             label: "eigenvector basis (no solver)".into(),
             method: "eigenvector basis",
             poles: Vec::new(),
-            solver: "none",
             balanced: scaling.is_some(),
         };
         if let (_, Some(d)) = construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, scaling) {
@@ -446,11 +461,18 @@ fn synthesize(
         )));
     }
     let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
-    let steps = retry_sequence(opts.solver);
+    let steps: Vec<Step> = retry_sequence(opts.solver)
+        .into_iter()
+        .filter(|s| s.supports(&opts.objective))
+        .collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, fixed_gain)?;
     let mut design = walk.design.take();
-    let mut formulation = opts.formulation;
-    if design.is_none() && fixed_gain.is_none() && plant.limits.is_active() {
+    let optimum = opts.objective.is_optimum();
+    let mut formulation = match optimum {
+        true => Formulation::Reduced,
+        false => opts.formulation,
+    };
+    if design.is_none() && fixed_gain.is_none() && plant.limits.is_active() && !optimum {
         // Near the smallest λ the feasibility solves fail where the relaxation's optimum,
         // rescaled, still certifies (docs/solver.md, "Limits").
         let (attempts, d) = limited::relaxed_design(plant, params, opts, &mut 0)?;
@@ -460,7 +482,7 @@ fn synthesize(
         }
         design = d;
     }
-    if design.is_none() && fixed_gain.is_none() && opts.fallback {
+    if design.is_none() && fixed_gain.is_none() && opts.fallback && !optimum {
         design = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts);
     }
     if let Some(mut d) = design {
@@ -497,10 +519,7 @@ fn no_design(plant: &Plant, at: &str, structure: &Feasibility, walk: &solve::Wal
             .attempts
             .iter()
             .filter(|a| a.status.is_infeasible() || a.status.is_almost_infeasible())
-            .find_map(|a| match &a.settings {
-                Step::Solver(cfg) => Some(cfg.solver.name()),
-                Step::Construction(_) => None,
-            })
+            .find_map(|a| a.settings.solver().map(SolverChoice::name))
             .unwrap_or("solver");
         Error::Infeasible(format!(
             "Theorem 1 has no solution for {at} ({by} certificate of primal infeasibility; tried: {tried})"
@@ -560,5 +579,6 @@ pub fn certify(
         certificate: e.certificate,
         attempts: Vec::new(),
         formulation: Formulation::Full,
+        achieved: None,
     })
 }

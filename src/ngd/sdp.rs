@@ -368,6 +368,164 @@ impl Entries<'_> {
     }
 }
 
+/// The rows an objective adds to the reduced formulation, after Theorem 1's cones and the
+/// limits' (docs/theory.md (f)); its own variables come after the layout's in x.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObjectiveRows {
+    /// `cost`: (C) [[Y − (1 + δ)W, Z], [Z, Y]] ⪰ 0 and (X) [[X, F], [Fᵀ, Y]] ⪰ 0 with X ∈ 𝕊ᵐ (its
+    /// upper triangle after the layout's variables); minimise tr(QY) + 2 tr(NF) + tr(RX).
+    Cost {
+        /// Q (n×n, symmetric).
+        q: DMatrix<f64>,
+        /// R (m×m, symmetric).
+        r: DMatrix<f64>,
+        /// N (n×m).
+        n: DMatrix<f64>,
+    },
+    /// `effort`: (G) [[γ, f_i/s_i], [f_iᵀ/s_i, Y]] ⪰ 0 for every input i with γ one
+    /// variable after the layout's; minimise γ. The limits passed with it include the x0 rows.
+    Effort {
+        /// s_i > 0 per input: the input limit where finite, else 1.
+        scales: Vec<f64>,
+    },
+}
+
+impl ObjectiveRows {
+    /// Number of the objective's own variables.
+    pub fn extra(&self, m: usize) -> usize {
+        match self {
+            ObjectiveRows::Cost { .. } => m * (m + 1) / 2,
+            ObjectiveRows::Effort { .. } => 1,
+        }
+    }
+}
+
+/// The relative margin of the objective programs: Σ − (1 + δ)W ⪰ 0 (so that M is completed
+/// without rescaling, [`complete_reduced`]), [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0 and
+/// [[Y − (1 + δ)W, Z], [Z, Y]] ⪰ 0, so that an optimum on the boundary of these cones still
+/// certifies ρ(A+BK) ≤ √λ and Y ⪰ Σ∞ for the written numbers, with a margin of about δ.
+pub const OBJECTIVE_MARGIN: f64 = 1e-6;
+
+/// Builds an objective program (docs/theory.md (f)) on the reduced formulation: S = Sᵀ,
+/// [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0, Σ − (1 + δ)W ⪰ 0 with δ = [`OBJECTIVE_MARGIN`], the
+/// limit rows if any, and the objective's rows and linear objective.
+#[allow(clippy::too_many_arguments)]
+pub fn build_objective(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    alpha: f64,
+    lambda: f64,
+    objective: &ObjectiveRows,
+    limits: Option<&LimitRows>,
+) -> ConicData {
+    let lay = Layout {
+        n: a.nrows(),
+        m: b.ncols(),
+        formulation: Formulation::Reduced,
+    };
+    let e = Entries {
+        lay: &lay,
+        a,
+        b,
+        w,
+        alpha,
+        lambda: lambda * (1.0 - OBJECTIVE_MARGIN),
+        w_factor: 1.0 + OBJECTIVE_MARGIN,
+    };
+    let mut rows = Rows {
+        i: vec![],
+        j: vec![],
+        v: vec![],
+        b: vec![],
+    };
+    let zero_rows = push_equalities(&mut rows, &e, None);
+    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
+    push_theorem_cones(&mut rows, &mut cones, &e);
+    if let Some(lim) = limits {
+        push_limits(
+            &mut rows,
+            &mut cones,
+            &lay,
+            &LimitRows {
+                relax: false,
+                ..lim.clone()
+            },
+        );
+    }
+    let mut q = vec![0.0; lay.len() + objective.extra(lay.m)];
+    push_objective(&mut rows, &mut cones, &e, objective, &mut q);
+    let ncols = q.len();
+    ConicData {
+        layout: lay,
+        p: CscMatrix::zeros((ncols, ncols)),
+        q,
+        a: CscMatrix::new_from_triplets(rows.b.len(), ncols, rows.i, rows.j, rows.v),
+        b: rows.b,
+        cones,
+    }
+}
+
+/// Position of X_kl (either triangle) among the cost objective's variables, after `base`.
+fn x_index(base: usize, k: usize, l: usize) -> usize {
+    let (k, l) = if k <= l { (k, l) } else { (l, k) };
+    base + l * (l + 1) / 2 + k
+}
+
+/// The objective's cones and its linear objective q (tr(QY) counts Y_ij, i ≠ j, twice).
+fn push_objective(
+    rows: &mut Rows,
+    cones: &mut Vec<SupportedConeT<f64>>,
+    e: &Entries,
+    objective: &ObjectiveRows,
+    q: &mut [f64],
+) {
+    let lay = e.lay;
+    let (n, m, base) = (lay.n, lay.m, lay.len());
+    let y = |i: usize, j: usize| e.y(i, j);
+    let f = |i: usize, j: usize| -> Aff { (vec![(lay.f(i, j), 1.0)], 0.0) };
+    let sym_weight = |i: usize, j: usize, w: f64| if i == j { w } else { 2.0 * w };
+    match objective {
+        ObjectiveRows::Cost { q: qw, r, n: nw } => {
+            let y_minus_w = |i: usize, j: usize| sum(e.y(i, j), (vec![], -e.w_factor * e.w[(i, j)]));
+            rows.push_psd(2 * n, block(n, &y_minus_w, &|i, j| e.z(i, j), &y));
+            cones.push(SupportedConeT::PSDTriangleConeT(2 * n));
+            rows.push_psd(m + n, |r_, c| match (r_ < m, c < m) {
+                (true, true) => (vec![(x_index(base, r_, c), 1.0)], 0.0),
+                (true, false) => f(r_, c - m),
+                (false, true) => f(c, r_ - m),
+                (false, false) => y(r_ - m, c - m),
+            });
+            cones.push(SupportedConeT::PSDTriangleConeT(m + n));
+            for j in 0..n {
+                for i in 0..=j {
+                    q[lay.sym(Sym::Y, i, j)] += sym_weight(i, j, qw[(i, j)]);
+                }
+                for l in 0..m {
+                    // 2 tr(N F) = 2 Σ_jl N_jl F_lj.
+                    q[lay.f(l, j)] += 2.0 * nw[(j, l)];
+                }
+            }
+            for l in 0..m {
+                for k in 0..=l {
+                    q[x_index(base, k, l)] += sym_weight(k, l, r[(k, l)]);
+                }
+            }
+        }
+        ObjectiveRows::Effort { scales } => {
+            for (i, s) in scales.iter().enumerate() {
+                rows.push_psd(n + 1, |r_, c| match (r_, c) {
+                    (0, 0) => (vec![(base, 1.0)], 0.0),
+                    (0, j) => scaled(f(i, j - 1), 1.0 / s),
+                    (r_, j) => y(r_ - 1, j - 1),
+                });
+                cones.push(SupportedConeT::PSDTriangleConeT(n + 1));
+            }
+            q[base] = 1.0;
+        }
+    }
+}
+
 /// The zero-cone rows: A Y + B F = Y − 2αΣ (full) or S = Sᵀ (reduced, Σ eliminated), then
 /// F = K Y for a fixed gain. Returns their number.
 fn push_equalities(rows: &mut Rows, e: &Entries, fixed_gain: Option<&DMatrix<f64>>) -> usize {

@@ -2,7 +2,7 @@
 //! [`solve_ipm`]) returns an uncertified point, and [`walk`] runs the retry sequence,
 //! judging each point with [`super::certify`].
 
-use super::attempt::{Attempt, SolverChoice, SolverConfig, Status};
+use super::attempt::{Attempt, ClarabelStep, IpmStep, Status, Step};
 use super::progress::Progress;
 use super::recovery::Scaling;
 use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
@@ -20,22 +20,30 @@ pub fn solve(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
-    cfg: &SolverConfig,
+    step: &Step,
     scaling: Option<&Scaling>,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> Result<(Attempt, Option<Variables>)> {
-    if cfg.solver == SolverChoice::Ipm {
-        return Ok(solve_ipm(plant, params, opts, cfg, fixed_gain));
-    }
+    let cfg = match step {
+        Step::Clarabel(cfg) => cfg,
+        Step::Ipm(cfg) => return Ok(solve_ipm(plant, params, opts, cfg, fixed_gain)),
+        Step::Construction(c) => {
+            return Err(Error::SolverFailed(format!(
+                "{}: a construction is not a solver step",
+                c.label
+            )))
+        }
+    };
     let t0 = Instant::now();
-    let limits = sdp::LimitRows::of(plant);
+    let limits = opts.objective.limit_rows(plant);
     let (solver, data, (a, b, w)) = clarabel_solve(plant, params, opts, cfg, scaling, fixed_gain, limits.as_ref())?;
     let sol = &solver.solution;
     let status = Status::from(sol.status);
     let point = status
         .has_point()
         .then(|| plant_point(&data, &sol.x, (&a, &b, &w), params.alpha, scaling));
-    let attempt = Attempt::of_solver_step(cfg, status, sol.iterations, t0, None, scaling.cloned());
+    let mut attempt = Attempt::of_solver_step(step, status, sol.iterations, t0, None, scaling.cloned());
+    attempt.objective_value = (opts.objective.is_optimum() && point.is_some()).then_some(sol.obj_val);
     Ok((attempt, point))
 }
 
@@ -55,6 +63,11 @@ fn plant_point(
     }
 }
 
+/// Clarabel's gap and feasibility tolerances for an objective program (its default, 1e-8,
+/// for Theorem 1 alone). On the bundled plant 1e-9 reaches Solved in 24 iterations; 3e-10
+/// and below end AlmostSolved (Clarabel's reduced accuracy, 5e-5), a worse point.
+pub const OBJECTIVE_TOL: f64 = 1e-9;
+
 /// The data (A, B, W) of a step: the plant's, or the balanced data.
 type StepData = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
 
@@ -66,14 +79,14 @@ fn clarabel_solve(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
-    cfg: &SolverConfig,
+    cfg: &ClarabelStep,
     scaling: Option<&Scaling>,
     fixed_gain: Option<&DMatrix<f64>>,
     limits: Option<&sdp::LimitRows>,
 ) -> Result<(DefaultSolver<f64>, sdp::ConicData, StepData)> {
     // From the start of the step (building the program included); not with `verbose`, where
     // Clarabel's own log shows the iterations.
-    let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", cfg.label);
+    let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", &cfg.label);
     let (abw, gain, limits) = match scaling {
         Some(s) => (
             s.apply(&plant.a, &plant.b, &plant.w),
@@ -87,25 +100,35 @@ fn clarabel_solve(
         ),
     };
     let (a, b, w) = &abw;
-    let data = sdp::build(
-        a,
-        b,
-        w,
-        params.alpha,
-        params.lambda,
-        gain.as_ref(),
-        opts.formulation,
-        limits.as_ref(),
-    );
-    let settings = DefaultSettings {
+    let data = match opts.objective.rows(plant) {
+        Some(rows) => sdp::build_objective(a, b, w, params.alpha, params.lambda, &rows, limits.as_ref()),
+        None => sdp::build(
+            a,
+            b,
+            w,
+            params.alpha,
+            params.lambda,
+            gain.as_ref(),
+            opts.formulation,
+            limits.as_ref(),
+        ),
+    };
+    // An optimum is compared across solvers (tests/objectives.rs): tighter than Clarabel's
+    // default 1e-8.
+    let mut settings = DefaultSettings {
         max_threads: opts.max_threads,
-        direct_solve_method: cfg.direct_solve_method.to_string(),
+        direct_solve_method: cfg.direct_solve_method.name().to_string(),
         static_regularization_constant: cfg.static_regularization_constant,
         max_iter: cfg.max_iter,
         verbose: opts.verbose,
         iterative_refinement_enable: opts.refinement(),
         ..DefaultSettings::default()
     };
+    if opts.objective.is_optimum() {
+        settings.tol_gap_abs = OBJECTIVE_TOL;
+        settings.tol_gap_rel = OBJECTIVE_TOL;
+        settings.tol_feas = OBJECTIVE_TOL;
+    }
     let mut solver = DefaultSolver::new(&data.p, &data.q, &data.a, &data.b, &data.cones, settings)
         .map_err(|e| Error::SolverFailed(format!("Clarabel rejected the problem: {e}")))?;
     if opts.verbose {
@@ -144,7 +167,7 @@ pub fn relaxation(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
-    cfg: &SolverConfig,
+    cfg: &ClarabelStep,
     scaling: Option<&Scaling>,
 ) -> Result<Option<(Attempt, Option<Relaxed>)>> {
     let Some(mut limits) = sdp::LimitRows::of(plant) else {
@@ -160,7 +183,14 @@ pub fn relaxation(
         dual_bound: sol.obj_val_dual,
         point: plant_point(&data, &sol.x, (&a, &b, &w), params.alpha, scaling),
     });
-    let attempt = Attempt::of_solver_step(cfg, status, sol.iterations, t0, None, scaling.cloned());
+    let attempt = Attempt::of_solver_step(
+        &Step::Clarabel(cfg.clone()),
+        status,
+        sol.iterations,
+        t0,
+        None,
+        scaling.cloned(),
+    );
     Ok(Some((attempt, optimum)))
 }
 
@@ -171,7 +201,7 @@ pub fn solve_ipm(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
-    cfg: &SolverConfig,
+    cfg: &IpmStep,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> (Attempt, Option<Variables>) {
     let t0 = Instant::now();
@@ -198,10 +228,10 @@ pub fn solve_ipm(
     };
     let settings = ngd_ipm::Settings {
         max_iter: opts.ipm_max_iter.unwrap_or(cfg.max_iter),
-        static_reg: cfg.static_regularization_constant,
+        static_reg: cfg.static_reg,
         ..ngd_ipm::Settings::default()
     };
-    let progress = Progress::new(opts.progress, "ngd-ipm", cfg.label);
+    let progress = Progress::new(opts.progress, "ngd-ipm", &cfg.label);
     let mut report =
         |it: &ngd_ipm::Iteration| progress.update(it.iteration, it.primal_residual, it.dual_residual, it.gap);
     let sol = ngd_ipm::solve_with_progress(&problem, &settings, &mut report);
@@ -217,7 +247,7 @@ pub fn solve_ipm(
         None => sdp::complete_reduced(p.y, p.f, p.sigma, &plant.w, params.alpha),
     });
     let failure = sol.message.filter(|_| point.is_none());
-    let attempt = Attempt::of_solver_step(cfg, status, sol.iterations, t0, failure, None);
+    let attempt = Attempt::of_solver_step(&Step::Ipm(cfg.clone()), status, sol.iterations, t0, failure, None);
     (attempt, point)
 }
 
@@ -243,7 +273,7 @@ pub fn walk(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
-    steps: &[SolverConfig],
+    steps: &[Step],
     balance: &Scaling,
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> Result<Walk> {
@@ -254,15 +284,17 @@ pub fn walk(
         certificate_failure: None,
     };
     let mut infeasible = false;
-    for cfg in steps {
-        if !cfg.runs_for(plant.n()) || cfg.balanced && balance.is_identity() || infeasible && !cfg.on_balanced_data() {
+    for step in steps {
+        if step.balanced() && balance.is_identity() || infeasible && !step.on_balanced_data() {
             continue;
         }
-        let scaling = cfg.balanced.then_some(balance);
-        let (mut attempt, point) = solve(plant, params, opts, cfg, scaling, fixed_gain)?;
+        let scaling = step.balanced().then_some(balance);
+        let (mut attempt, point) = solve(plant, params, opts, step, scaling, fixed_gain)?;
         if let Some(v) = point {
             match super::certify(plant, params, v, fixed_gain, &opts.tolerances) {
-                Ok(d) => {
+                Ok(mut d) => {
+                    let value = attempt.objective_value.unwrap_or(f64::NAN);
+                    d.achieved = super::objective::achieved(plant, &opts.objective, &d, value)?;
                     attempt.certified = Some(true);
                     out.attempts.push(attempt);
                     out.design = Some(d);
@@ -278,7 +310,7 @@ pub fn walk(
         infeasible |= attempt.status.is_infeasible();
         out.claimed_infeasible |= attempt.status.is_infeasible() || attempt.status.is_almost_infeasible();
         out.attempts.push(attempt);
-        if infeasible && (cfg.on_balanced_data() || balance.is_identity()) {
+        if infeasible && (step.on_balanced_data() || balance.is_identity()) {
             break;
         }
     }

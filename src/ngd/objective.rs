@@ -1,0 +1,205 @@
+//! Design objectives (docs/theory.md (f)): which point of Theorem 1's feasible set a design
+//! is. Theorem 1 alone is a feasibility problem, so its point is whichever one the solver's
+//! path reaches ([`Objective::Feasible`]); the other objectives are conic programs whose
+//! optimum defines the design, the same from every solver.
+//!
+//! Every objective program is Theorem 1 in the reduced form (Σ = sym((I − A)Y − BF)/(2α),
+//! M completed afterwards) with Σ − (1 + δ)W ⪰ 0, plus the plant's limits, plus its own rows
+//! ([`super::sdp::ObjectiveRows`]).
+
+use super::sdp::{LimitRows, ObjectiveRows};
+use super::NgdDesign;
+use crate::error::Result;
+use crate::plant::Plant;
+use crate::riccati::{self, LqrWeights};
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+/// What a design optimises.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Objective {
+    /// Theorem 1 alone, the paper's program: the design is whichever feasible point the
+    /// solver's path reaches, so it depends on the solver and its settings.
+    #[default]
+    Feasible,
+    /// The smallest guaranteed stationary cost E[xᵀQx + 2xᵀNu + uᵀRu] among NGD
+    /// controllers: min tr(QY) + 2 tr(NF) + tr(RX) with Y ⪰ A_cl Y A_clᵀ + W (so Y ⪰ Σ∞) and
+    /// X ⪰ F Y⁻¹ Fᵀ.
+    Cost(LqrWeights),
+    /// The smallest guaranteed peak of every input over the x0 set, in units of its limit
+    /// (1 for an unlimited input): min γ with x0ᵀY⁻¹x0 ≤ 1 and f_i Y⁻¹ f_iᵀ ≤ γ s_i².
+    Effort,
+}
+
+impl Objective {
+    /// Its name, as `--objective` spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Objective::Feasible => "feasible",
+            Objective::Cost(_) => "cost",
+            Objective::Effort => "effort",
+        }
+    }
+
+    /// Whether the design is an optimum (false for [`Objective::Feasible`]).
+    pub fn is_optimum(&self) -> bool {
+        !matches!(self, Objective::Feasible)
+    }
+
+    /// The objective's rows for the conic program, None for [`Objective::Feasible`].
+    pub fn rows(&self, plant: &Plant) -> Option<ObjectiveRows> {
+        match self {
+            Objective::Feasible => None,
+            Objective::Cost(w) => Some(ObjectiveRows::Cost {
+                q: w.q.clone(),
+                r: w.r.clone(),
+                n: w.cross(),
+            }),
+            Objective::Effort => Some(ObjectiveRows::Effort {
+                scales: input_scales(plant),
+            }),
+        }
+    }
+
+    /// The limit rows the program carries: the plant's, and for [`Objective::Effort`] the
+    /// x0 rows even without a finite limit.
+    pub fn limit_rows(&self, plant: &Plant) -> Option<LimitRows> {
+        match (self, LimitRows::of(plant)) {
+            (_, Some(l)) => Some(l),
+            (Objective::Effort, None) => Some(LimitRows {
+                x0: plant.x0.iter().map(|x| (1.0, x.clone())).collect(),
+                ..LimitRows::default()
+            }),
+            (_, None) => None,
+        }
+    }
+}
+
+/// s_i per input: the input limit where finite, else 1.
+pub fn input_scales(plant: &Plant) -> Vec<f64> {
+    (0..plant.m())
+        .map(|i| match plant.limits.inputs.get(i) {
+            Some(u) if u.is_finite() => *u,
+            _ => 1.0,
+        })
+        .collect()
+}
+
+/// What an objective achieved, evaluated on the written (polished, certified) numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct Achieved {
+    /// The objective's name.
+    pub objective: &'static str,
+    /// The program's optimum as the solver returned it (before polishing).
+    pub solver_value: f64,
+    /// The objective at the written point: the cost bound tr((Q + 2NK + KᵀRK)Y) (X at its
+    /// smallest, K Y Kᵀ), or γ = maxᵢ (max over x0 of x0ᵀY⁻¹x0)·kᵢYkᵢᵀ/sᵢ².
+    pub value: f64,
+    /// For `cost`.
+    pub cost: Option<CostAchieved>,
+    /// For `effort`.
+    pub effort: Option<EffortAchieved>,
+}
+
+/// The cost objective's numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct CostAchieved {
+    /// The guaranteed bound on the stationary cost, at the written point.
+    pub bound: f64,
+    /// The true stationary cost of the written gain, from Σ∞.
+    pub true_cost: f64,
+    /// LQR's optimum tr(P W) for the same weights (P the stabilizing DARE solution).
+    pub lqr_optimum: f64,
+    /// true_cost / lqr_optimum: the price of the NGD structure (≥ 1).
+    pub price: f64,
+    /// bound / true_cost: how far the bound is from the true cost (≥ 1).
+    pub bound_over_true: f64,
+    /// λ_min of D^-½·[[Y − W, Z], [Z, Y]]·D^-½ at the written point (≥ 0 up to rounding: the
+    /// bound holds when it is).
+    pub bound_lmi_min_eig: f64,
+}
+
+/// The effort objective's numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct EffortAchieved {
+    /// Per input, the guaranteed peak |u_i| over every noise-free trajectory from the x0 set:
+    /// √(max over x0 of x0ᵀY⁻¹x0 · kᵢ Y kᵢᵀ), in the input's units.
+    pub guaranteed_peak: Vec<f64>,
+    /// The scale s_i of each input (its limit, or 1).
+    pub scales: Vec<f64>,
+}
+
+/// [`Achieved`] for `objective` at a certified design, with the solver's optimum.
+pub fn achieved(plant: &Plant, objective: &Objective, d: &NgdDesign, solver_value: f64) -> Result<Option<Achieved>> {
+    Ok(match objective {
+        Objective::Feasible => None,
+        Objective::Cost(w) => {
+            let cost = cost_achieved(plant, w, d)?;
+            Some(Achieved {
+                objective: objective.name(),
+                solver_value,
+                value: cost.bound,
+                cost: Some(cost),
+                effort: None,
+            })
+        }
+        Objective::Effort => {
+            let scales = input_scales(plant);
+            let reach = plant
+                .x0
+                .iter()
+                .map(|x| (x.transpose() * &d.p * x)[(0, 0)])
+                .fold(0.0, f64::max);
+            let peaks: Vec<f64> = (0..plant.m())
+                .map(|i| {
+                    let k = d.k.row(i);
+                    (reach * (k * &d.y * k.transpose())[(0, 0)]).sqrt()
+                })
+                .collect();
+            let value = peaks
+                .iter()
+                .zip(&scales)
+                .map(|(p, s)| (p / s).powi(2))
+                .fold(0.0, f64::max);
+            Some(Achieved {
+                objective: objective.name(),
+                solver_value,
+                value,
+                cost: None,
+                effort: Some(EffortAchieved {
+                    guaranteed_peak: peaks,
+                    scales,
+                }),
+            })
+        }
+    })
+}
+
+/// E[xᵀQx + 2xᵀNu + uᵀRu] for u = Kx when x has covariance `s`: tr((Q + NK + KᵀNᵀ + KᵀRK)s).
+pub fn quadratic_cost(w: &LqrWeights, k: &DMatrix<f64>, s: &DMatrix<f64>) -> f64 {
+    let nk = w.cross() * k;
+    ((&w.q + &nk + nk.transpose() + k.transpose() * &w.r * k) * s).trace()
+}
+
+fn cost_achieved(plant: &Plant, w: &LqrWeights, d: &NgdDesign) -> Result<CostAchieved> {
+    let bound = quadratic_cost(w, &d.k, &d.y);
+    let true_cost = quadratic_cost(w, &d.k, &d.stationary_covariance);
+    let lqr = riccati::dare(
+        &plant.a,
+        &plant.b,
+        w,
+        riccati::Method::default(),
+        &riccati::DareOptions::default(),
+    )?;
+    let lqr_optimum = (&lqr.p * &plant.w).trace();
+    let z = &d.closed_loop * &d.y;
+    let block = crate::linalg::block2(&(&d.y - &plant.w), &z, &z.transpose(), &d.y);
+    Ok(CostAchieved {
+        bound,
+        true_cost,
+        lqr_optimum,
+        price: true_cost / lqr_optimum,
+        bound_over_true: bound / true_cost,
+        bound_lmi_min_eig: super::certificate::scaled_min_eigenvalue(&block)?,
+    })
+}
