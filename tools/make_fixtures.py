@@ -6,8 +6,9 @@ Usage (from the repository root):
     pip install -r tools/requirements.txt
     python3 tools/make_fixtures.py [--outdir tests/fixtures]
 
-Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits}.json (`--only darex` for darex.json,
-`--only limits` for limits.json, `--only random_plants` for random_plants.json).  The output is
+Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives}.json (`--only darex` for darex.json,
+`--only limits` for limits.json, `--only objectives` for objectives.json, `--only random_plants` for
+random_plants.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
 the script twice with the same package versions gives byte-identical files.
 
@@ -28,6 +29,8 @@ import json
 import os
 import platform
 import sys
+import time
+import warnings
 
 import numpy as np
 import scipy
@@ -775,6 +778,711 @@ def make_limits(outdir):
 
 
 # --------------------------------------------------------------------------
+# 7. Design objectives (`cost`, `effort`): the exact programs of the objectives spec
+# --------------------------------------------------------------------------
+# The common constraints T(alpha, lambda): Z := A Y + B F with Z = Z^T (upper-triangle
+# equalities), (L1) [[lam Y, Z], [Z, Y]] >= 0, (LW) (Y - Z)/(2 alpha) - (1 + delta) W >= 0;
+# the limits (X0), (U), (S) of docs/theory.md (e); cost adds X, (C), (X); effort adds gamma, (G).
+OBJ_DELTA = 1e-6
+OBJ_TOLS = (1e-10, 1e-9, 1e-8)  # Clarabel tol_gap_abs = tol_gap_rel = tol_feas, tightest first
+OBJ_MAX_ITER = 400
+OBJ_KKT_METHOD = "qdldl"  # single-threaded (Clarabel picks multi-threaded faer for large problems otherwise)
+OBJ_EFFORT_RHO = 10.0  # effort tie-break: tr(W^-1 Y) <= rho * tau0 (see objective_effort_case)
+OBJ_SIM_STEPS = 2000  # noise-free simulation length for the effort peaks
+OBJ_KKT_TOL = 1e-11  # polished point accepted when ||KKT residual|| <= this * (1 + ||c||)
+OBJ_FEAS_TOL = 1e-9  # ... and every block's scaled minimum eigenvalue >= -this
+OBJ_UNIQUE_SV = 1e-10  # unique_certified: Jacobian min singular value above this ...
+OBJ_UNIQUE_DK = 1e-8  # ... and the cross-check's polished K within this (relative)
+OBJ_TIMINGS = []  # (case, what, seconds) of every CVXPY solve: printed, never stored
+
+
+def load_plant_toml(path):
+    """A plant file of plants/*.toml (docs/plant-format.md): A, B, W (a number s = s I), x0 (one point or
+    a list), input_limits / state_limits (inf = none). time = "continuous": ZOH at sample_time as in
+    make_c2d (scipy cont2discrete for Ad, Bd; Van Loan for Wd)."""
+    import tomllib
+    with open(path, "rb") as fh:
+        t = tomllib.load(fh)
+    A = np.array(t["A"], dtype=float)
+    B = np.array(t["B"], dtype=float)
+    n, m = B.shape
+    w = t["W"]
+    W = float(w) * np.eye(n) if isinstance(w, (int, float)) else np.array(w, dtype=float)
+    x0 = t.get("x0", [0.1] * n)
+    x0s = [np.array(p, dtype=float) for p in x0] if isinstance(x0[0], list) else [np.array(x0, dtype=float)]
+    plant = {"name": t["name"], "file": os.path.relpath(path, os.path.join(os.path.dirname(path), "..")),
+             "time": t.get("time", "discrete"), "Ts": float(t["sample_time"]),
+             "A": A, "B": B, "W": sym(W), "x0s": x0s,
+             "u_max": np.array(t.get("input_limits", [np.inf] * m), dtype=float),
+             "x_max": np.array(t.get("state_limits", [np.inf] * n), dtype=float)}
+    if plant["time"] == "continuous":
+        Ad, Bd, _, _, _ = scipy.signal.cont2discrete((A, B, np.eye(n), np.zeros((n, m))), plant["Ts"], method="zoh")
+        plant.update({"Ac": A, "Bc": B, "Wc": plant["W"], "A": Ad, "B": Bd, "W": sym(van_loan(A, plant["W"], plant["Ts"]))})
+    return plant
+
+
+def _blk(rows, lib):
+    if lib is np:
+        return np.block([[np.atleast_2d(b) for b in r] for r in rows])
+    return cp.bmat([[b if getattr(b, "ndim", 0) == 2 else cp.reshape(b, (1, 1), order="C") for b in r] for r in rows])
+
+
+class ObjProgram:
+    """One program of the objectives spec in some state/input coordinates, as affine matrix blocks in the
+    variable vector x = (upper triangle of Y, F row-major, X upper triangle | gamma). kind: 'cost',
+    'effort' or 'ellipsoid' (the effort tie-break's first stage: minimise tr(weight Y) over T, X0, U, S).
+    State limits are rows h_j with h_j^T Y h_j <= xbar_j^2 (h_j = e_j in the plant's coordinates)."""
+
+    def __init__(self, A, B, W, alpha, lam, kind, Q=None, R=None, N=None, x0s=(), u_max=None, s=None,
+                 H=(), use_limits=None, weight=None, tau=None):
+        self.A, self.B, self.W = A, B, W
+        n, m = B.shape
+        self.n, self.m, self.alpha, self.lam, self.kind = n, m, alpha, lam, kind
+        self.Q, self.R, self.N = Q, R, N
+        self.x0s = [np.asarray(x, dtype=float) for x in x0s]
+        self.u_max = np.full(m, np.inf) if u_max is None else np.asarray(u_max, dtype=float)
+        self.s = np.where(np.isfinite(self.u_max), self.u_max, 1.0) if s is None else np.asarray(s, dtype=float)
+        self.H = list(H)  # [(h, xbar)] finite limits only
+        if use_limits is None:
+            use_limits = bool(np.any(np.isfinite(self.u_max)) or self.H)
+        self.use_limits = use_limits or kind in ("effort", "ellipsoid")
+        self.weight, self.tau = weight, tau
+        self.iu = np.triu_indices(n)
+        self.iu1 = np.triu_indices(n, 1)
+        self.ny = len(self.iu[0])
+        self.next = {"cost": m * (m + 1) // 2, "effort": 1, "ellipsoid": 0}[kind]
+        self.p = self.ny + m * n + self.next
+        self._numeric()
+
+    def transformed(self, T, D):
+        """The same program in coordinates x' = T x, u' = D u (D diagonal > 0)."""
+        Ti, Di, d = np.linalg.inv(T), np.linalg.inv(D), np.abs(np.diag(D))
+        kw = {}
+        if self.kind == "cost":
+            kw = {"Q": sym(Ti.T @ self.Q @ Ti), "R": sym(Di.T @ self.R @ Di), "N": Ti.T @ self.N @ Di}
+        return ObjProgram(T @ self.A @ Ti, T @ self.B @ Di, sym(T @ self.W @ T.T), self.alpha, self.lam, self.kind,
+                          x0s=[T @ x for x in self.x0s], u_max=d * self.u_max, s=d * self.s,
+                          H=[(Ti.T @ h, xb) for h, xb in self.H], use_limits=self.use_limits,
+                          weight=None if self.weight is None else sym(Ti.T @ self.weight @ Ti), tau=self.tau, **kw)
+
+    def blocks(self, Y, F, e, lib):
+        n, m = self.n, self.m
+        Zr = self.A @ Y + self.B @ F
+        Z = (Zr + Zr.T) / 2
+        out = [("L1", _blk([[self.lam * Y, Z], [Z, Y]], lib)),
+               ("LW", (Y - Z) / (2 * self.alpha) - (1 + OBJ_DELTA) * self.W)]
+        one = np.ones((1, 1))
+        if self.kind == "cost":
+            out.append(("C", _blk([[Y - self.W, Z], [Z, Y]], lib)))
+            out.append(("X", _blk([[e, F], [F.T, Y]], lib)))
+        if self.use_limits:
+            for l, x0 in enumerate(self.x0s):
+                c = x0.reshape(-1, 1)
+                out.append((f"X0_{l}", _blk([[one, c.T], [c, Y]], lib)))
+            for i in range(m):
+                if np.isfinite(self.u_max[i]):
+                    f = F[i:i + 1, :]
+                    out.append((f"U_{i}", _blk([[self.u_max[i] ** 2 * one, f], [f.T, Y]], lib)))
+            for j, (h, xb) in enumerate(self.H):
+                out.append((f"S_{j}", xb ** 2 - h @ Y @ h))
+        if self.kind == "effort":
+            g = cp.reshape(e, (1, 1), order="C") if lib is cp else np.array([[e]])
+            for i in range(m):
+                f = F[i:i + 1, :] / self.s[i]
+                out.append((f"G_{i}", _blk([[g, f], [f.T, Y]], lib)))
+            out.append(("gamma_nonneg", e))
+            if self.tau is not None:
+                tr = cp.trace(self.weight @ Y) if lib is cp else np.trace(self.weight @ Y)
+                out.append(("trace_cap", self.tau - tr))
+        return out
+
+    def objective_of(self, Y, F, e, lib=np):
+        if self.kind == "cost":
+            return lib.trace(self.Q @ Y) + 2 * lib.trace(self.N @ F) + lib.trace(self.R @ e)
+        if self.kind == "ellipsoid":
+            return lib.trace(self.weight @ Y)
+        return e
+
+    def unpack(self, x):
+        n, m = self.n, self.m
+        Y = np.zeros((n, n))
+        Y[self.iu] = x[:self.ny]
+        Y = Y + np.triu(Y, 1).T
+        F = x[self.ny:self.ny + m * n].reshape(m, n)
+        e = x[self.ny + m * n:]
+        if self.kind == "cost":
+            X = np.zeros((m, m))
+            X[np.triu_indices(m)] = e
+            return Y, F, X + np.triu(X, 1).T
+        return Y, F, (float(e[0]) if self.kind == "effort" else None)
+
+    def pack(self, Y, F, e):
+        if self.kind == "cost":
+            ev = np.asarray(e, dtype=float)[np.triu_indices(self.m)]
+        else:
+            ev = np.array([float(e)]) if self.kind == "effort" else np.zeros(0)
+        return np.concatenate([sym(Y)[self.iu], np.asarray(F, dtype=float).ravel(), ev])
+
+    def _eval(self, x):
+        Y, F, e = self.unpack(x)
+        return [np.atleast_2d(np.asarray(b, dtype=float)) for _, b in self.blocks(Y, F, e, np)]
+
+    def _numeric(self):
+        p = self.p
+        z = np.zeros(p)
+        self.names = [nm for nm, _ in self.blocks(*self.unpack(z), np)]
+        self.S0 = self._eval(z)
+        self.Sx = [np.zeros((p,) + s.shape) for s in self.S0]
+        self.E = np.zeros((len(self.iu1[0]), p))
+        self.c = np.zeros(p)
+        f0 = self.objective_of(*self.unpack(z))
+        for i in range(p):
+            ei = np.zeros(p)
+            ei[i] = 1.0
+            for k, s in enumerate(self._eval(ei)):
+                self.Sx[k][i] = s - self.S0[k]
+            Y, F, e = self.unpack(ei)
+            Zr = self.A @ Y + self.B @ F
+            self.E[:, i] = (Zr - Zr.T)[self.iu1]
+            self.c[i] = self.objective_of(Y, F, e) - f0
+
+    def S(self, x):
+        return [S0 + np.tensordot(x, Sx, axes=1) for S0, Sx in zip(self.S0, self.Sx)]
+
+    def adj(self, k, L):
+        return np.tensordot(self.Sx[k], L, axes=([1, 2], [0, 1]))
+
+    def cvxpy(self):
+        n, m = self.n, self.m
+        Y = cp.Variable((n, n), symmetric=True)
+        F = cp.Variable((m, n))
+        e = {"cost": lambda: cp.Variable((m, m), symmetric=True), "effort": cp.Variable,
+             "ellipsoid": lambda: None}[self.kind]()
+        cons = []
+        if n > 1:
+            Zr = self.A @ Y + self.B @ F
+            D = Zr - Zr.T
+            cons.append(cp.hstack([D[i, j] for i, j in zip(*self.iu1)]) == 0)
+        for _, b in self.blocks(Y, F, e, cp):
+            if b.ndim == 2 and b.shape[0] > 1:
+                cons.append((b + b.T) / 2 >> 0)
+            else:
+                cons.append(cp.reshape(b, (), order="C") >= 0)
+        prob = cp.Problem(cp.Minimize(self.objective_of(Y, F, e, cp)), cons)
+        return prob, (Y, F, e, cons[1:] if n > 1 else cons)
+
+    def min_eigs(self, x):
+        """Per block: smallest eigenvalue of D^-1/2 S D^-1/2 (D = diag S), for a 1x1 block its value
+        divided by max(1, |constant term|)."""
+        out = {}
+        for nm, S, S0 in zip(self.names, self.S(x), self.S0):
+            if S.shape[0] == 1:
+                out[nm] = float(S[0, 0] / max(1.0, abs(float(S0[0, 0]))))
+            else:
+                out[nm] = float(min_eig_unit_diag(S))
+        return out
+
+
+def min_eig_unit_diag(S):
+    S = sym(S)
+    d = np.diag(S)
+    d = 1.0 / np.sqrt(np.maximum(d, 1e-300 * max(np.max(d), 1e-300)))
+    return np.linalg.eigvalsh(d[:, None] * S * d[None, :])[0]
+
+
+def obj_solve(prog, label):
+    """CVXPY + Clarabel on prog with the tolerance ladder OBJ_TOLS: the first 'optimal' answer, else the
+    first 'optimal_inaccurate' one. Returns dict(status, tol, iterations, x, duals, value) or None."""
+    prob, (Y, F, e, cons) = prog.cvxpy()
+    best = None
+    for tol in OBJ_TOLS:
+        t0 = time.perf_counter()
+        try:
+            with warnings.catch_warnings():  # 'Solution may be inaccurate': the status says so
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=cp.CLARABEL, tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol, max_iter=OBJ_MAX_ITER,
+                           direct_solve_method=OBJ_KKT_METHOD)
+        except cp.error.SolverError:
+            OBJ_TIMINGS.append((label, f"tol {tol:g} solver_error", time.perf_counter() - t0))
+            continue
+        OBJ_TIMINGS.append((label, f"tol {tol:g} {prob.status}", time.perf_counter() - t0))
+        if prob.status not in ("optimal", "optimal_inaccurate") or Y.value is None:
+            continue
+        duals = [sym(np.atleast_2d(np.asarray(c.dual_value, dtype=float))) for c in cons]
+        r = {"status": prob.status, "tol": tol, "iterations": int(prob.solver_stats.num_iters),
+             "x": prog.pack(Y.value, F.value, None if e is None else e.value), "duals": duals,
+             "value": float(prob.value)}
+        if prob.status == "optimal":
+            return r
+        best = best or r
+    return best
+
+
+def obj_ranks(prog, x, duals, bias=1.0):
+    """Active rank of each block: the eigen-directions of the primal block (scaled to a unit diagonal;
+    1x1: relative slack) in which the dual (in the same scaling, divided by |objective|) exceeds
+    bias times the primal eigenvalue."""
+    obj = max(abs(float(prog.c @ x)), 1e-300)
+    ranks = []
+    for S, S0, L in zip(prog.S(x), prog.S0, duals):
+        S = sym(S)
+        if S.shape[0] == 1:
+            sc = max(abs(float(S0[0, 0])), abs(float(S[0, 0])), 1e-300)
+            ranks.append(int(L[0, 0] * sc / obj > bias * S[0, 0] / sc))
+            continue
+        d = np.sqrt(np.maximum(np.abs(np.diag(S)), 1e-300))
+        w, U = np.linalg.eigh(S / d[:, None] / d[None, :])
+        lj = np.einsum("ij,ik,kj->j", U, L * d[:, None] * d[None, :] / obj, U)
+        ranks.append(int(np.sum(lj > bias * np.abs(w))))
+    return ranks
+
+
+def obj_newton(prog, x, duals, ranks, iters=40):
+    """Newton (least-squares steps, column-scaled) on the KKT system of prog with the dual of every
+    block k written V_k V_k^T, V_k of ranks[k] columns: c = E^T mu + sum_k A_k^*(V_k V_k^T),
+    E x = 0, S_k(x) V_k = 0. Returns the best iterate (x, residual history, scaled singular values
+    of the Jacobian, gauge = sum r(r-1)/2 of the V_k rotations)."""
+    S = prog.S(x)
+    K = len(S)
+    act = [k for k in range(K) if ranks[k] > 0]
+    V = {}
+    for k in act:
+        w, U = np.linalg.eigh(duals[k])
+        V[k] = U[:, -ranks[k]:] * np.sqrt(np.maximum(w[-ranks[k]:], 0.0))
+    p, ne = prog.p, prog.E.shape[0]
+    g = prog.c - sum((prog.adj(k, V[k] @ V[k].T) for k in act), np.zeros(p))
+    mu = np.linalg.lstsq(prog.E.T, g, rcond=None)[0] if ne else np.zeros(0)
+    dims = {k: S[k].shape[0] for k in act}
+
+    def split(z):
+        out, off = {}, p + ne
+        for k in act:
+            sz = dims[k] * ranks[k]
+            out[k] = z[off:off + sz].reshape(dims[k], ranks[k])
+            off += sz
+        return z[:p], z[p:p + ne], out
+
+    def resid(z):
+        xx, mm, VV = split(z)
+        Sk = prog.S(xx)
+        r1 = prog.c - prog.E.T @ mm - sum((prog.adj(k, VV[k] @ VV[k].T) for k in act), np.zeros(p))
+        return np.concatenate([r1, prog.E @ xx] + [(Sk[k] @ VV[k]).ravel() for k in act])
+
+    def jac(z):
+        xx, mm, VV = split(z)
+        Sk = prog.S(xx)
+        nz = z.size
+        J = np.zeros((nz, nz))
+        J[:p, p:p + ne] = -prog.E.T
+        J[p:p + ne, :p] = prog.E
+        off = p + ne
+        for k in act:
+            d, r = dims[k], ranks[k]
+            SV = np.einsum("iab,br->iar", prog.Sx[k], VV[k]).reshape(p, d * r)
+            J[:p, off:off + d * r] = -2 * SV
+            J[off:off + d * r, :p] = SV.T
+            J[off:off + d * r, off:off + d * r] = np.kron(Sk[k], np.eye(r))
+            off += d * r
+        return J
+
+    z = np.concatenate([x, mu] + [V[k].ravel() for k in act])
+    hist, best = [], None
+    for it in range(iters):
+        r = resid(z)
+        nr = float(np.linalg.norm(r))
+        hist.append(nr)
+        if best is None or nr < best[0]:
+            best = (nr, z.copy())
+        if nr <= 1e-3 * OBJ_KKT_TOL * (1 + np.linalg.norm(prog.c)) or (it >= 4 and nr >= 0.5 * hist[-2]):
+            break
+        J = jac(z)
+        cs = np.linalg.norm(J, axis=0)
+        cs[cs == 0] = 1.0
+        z = z + np.linalg.lstsq(J / cs, -r, rcond=1e-15)[0] / cs
+    J = jac(best[1])
+    cs = np.linalg.norm(J, axis=0)
+    cs[cs == 0] = 1.0
+    sv = np.linalg.svd(J / cs, compute_uv=False)
+    return {"x": split(best[1])[0], "residual": best[0], "history": hist, "sv": sv,
+            "gauge": sum(r * (r - 1) // 2 for r in ranks), "ranks": list(ranks)}
+
+
+def obj_polish(prog, sol):
+    """The KKT-polished optimum from a Clarabel point: obj_newton for the rank guesses of obj_ranks at
+    biases 1, 1e-3, 1e3 (distinct ones), the first accepted (residual <= OBJ_KKT_TOL (1 + ||c||),
+    every block's scaled minimum eigenvalue >= -OBJ_FEAS_TOL); None if none is."""
+    tried = []
+    for bias in (1.0, 1e-3, 1e3):
+        ranks = obj_ranks(prog, sol["x"], sol["duals"], bias)
+        if ranks in tried:
+            continue
+        tried.append(ranks)
+        r = obj_newton(prog, sol["x"], sol["duals"], ranks)
+        ok = r["residual"] <= OBJ_KKT_TOL * (1 + np.linalg.norm(prog.c))
+        if ok and min(prog.min_eigs(r["x"]).values()) >= -OBJ_FEAS_TOL:
+            return r
+    return None
+
+
+def inv_sqrt_spd(M):
+    w, U = np.linalg.eigh(sym(M))
+    return (U / np.sqrt(w)) @ U.T
+
+
+def obj_pipeline(prog, label, starts):
+    """Solve prog (in the plant's coordinates) by Clarabel in coordinates x' = T x, u' = D u for the first
+    (T, D) of starts that gives an answer, then again in coordinates recentred on that answer (T = Y^-1/2,
+    D = diag(K Y K^T)^-1/2, so that the new solution is near Y = I, K Y K^T = I), then KKT-polish in the
+    recentred coordinates. Returns the recentred Clarabel answer, the polished point (None if not
+    accepted) and x (polished, else Clarabel's) in the plant's coordinates; None if no start solves."""
+    for T0, D0 in starts:
+        p0 = prog.transformed(T0, D0)
+        first = obj_solve(p0, label + " start")
+        if first is not None:
+            break
+    else:
+        return None
+    start = (T0, D0)
+    Y1, F1, _ = obj_back(p0, first["x"], T0, D0)
+    T, D = obj_recentre(Y1, F1)
+    pt = prog.transformed(T, D)
+    sol = obj_solve(pt, label + " recentred")
+    if sol is None:
+        pt, T, D, sol = p0, T0, D0, first
+    pol = obj_polish(pt, sol)
+    xr = prog.pack(*obj_back(pt, sol["x"], T, D))
+    out = {"clarabel": sol, "x_clarabel": xr, "polish": pol, "T": T, "D": D, "start": start}
+    out["x"] = prog.pack(*obj_back(pt, pol["x"], T, D)) if pol is not None else xr
+    return out
+
+
+def obj_recentre(Y, F):
+    """Coordinates in which (Y, F) becomes (I, F') with unit rows of K' Y' K'^T: T = Y^-1/2,
+    D = diag(K Y K^T)^-1/2 (an input with K Y K^T = 0 keeps its unit)."""
+    K = F @ np.linalg.inv(Y)
+    ku = np.sqrt(np.maximum(np.diag(K @ Y @ K.T), 0.0))
+    return inv_sqrt_spd(Y), np.diag(1.0 / np.where(ku > 1e-12 * max(ku.max(), 1e-300), ku, 1.0))
+
+
+def obj_back(pt, x, T, D):
+    """(Y, F, X | gamma) of the transformed program pt at x, in the plant's coordinates."""
+    Y, F, e = pt.unpack(x)
+    Ti, Di = np.linalg.inv(T), np.linalg.inv(D)
+    Yb, Fb = sym(Ti @ Y @ Ti.T), Di @ F @ Ti.T
+    if pt.kind == "cost":
+        e = sym(Di @ e @ Di.T)
+    return Yb, Fb, e
+
+
+def rel_change(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(float(np.max(np.abs(b))), 1e-300))
+
+
+def obj_random_coords(rng, n, m):
+    """A random change of coordinates: an orthogonal matrix times a diagonal scaling 10^U(-1/2, 1/2) for
+    the states, a diagonal scaling 10^U(-1/2, 1/2) for the inputs."""
+    Qo, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return Qo @ np.diag(10.0 ** rng.uniform(-0.5, 0.5, n)), np.diag(10.0 ** rng.uniform(-0.5, 0.5, m))
+
+
+def obj_solution(prog, label, rng, starts):
+    """The reference solution of prog: obj_pipeline over starts, and a cross-check: obj_pipeline over the
+    same starts each composed with one random change of coordinates (obj_random_coords), and last over
+    the main solution's recentred coordinates composed with it (a different Clarabel path and polish
+    near the same point: used only where Clarabel fails from every other start)."""
+    main = obj_pipeline(prog, label, starts)
+    if main is not None:
+        main["start_index"] = next(i for i, st in enumerate(starts) if st[0] is main["start"][0])
+    Tr, Dr = obj_random_coords(rng, prog.n, prog.m)
+    alt_starts = [(Tr @ T, Dr @ D) for T, D in starts]
+    if main is not None:
+        alt_starts.append((Tr @ main["T"], Dr @ main["D"]))
+    alt = obj_pipeline(prog, label + " cross-check", alt_starts)
+    if alt is not None:
+        alt["start_index"] = next(i for i, st in enumerate(alt_starts) if st[0] is alt["start"][0])
+        alt["starts"] = len(alt_starts)
+    return main, alt
+
+
+def obj_cost_starts(prog):
+    """Start coordinates of a cost solve: W-normalised (T = W^-1/2); recentred on LQR's stationary
+    covariance and gain (Sigma_lqr, K_lqr); the plant's own."""
+    A, B, W = prog.A, prog.B, prog.W
+    P = sym(sla.solve_discrete_are(A, B, prog.Q, prog.R, s=prog.N))
+    K = -np.linalg.solve(prog.R + B.T @ P @ B, B.T @ P @ A + prog.N.T)
+    S = sym(sla.solve_discrete_lyapunov(A + B @ K, W))
+    m = B.shape[1]
+    return [(inv_sqrt_spd(W), np.eye(m)), obj_recentre(S, K @ S), (np.eye(prog.n), np.eye(m))]
+
+
+def obj_common_fields(prog, res, alt):
+    """Fields of every objectives.json case from a solved program (plant coordinates)."""
+    x = res["x"]
+    Y, F, e = prog.unpack(x)
+    K = F @ np.linalg.inv(Y)
+    Acl = prog.A + prog.B @ K
+    sol, pol = res["clarabel"], res["polish"]
+    Yc, Fc, _ = prog.unpack(res["x_clarabel"])
+    Kc = Fc @ np.linalg.inv(Yc)
+    out = {
+        "status": sol["status"],
+        "clarabel": {"status": sol["status"], "tolerance": sol["tol"], "iterations": sol["iterations"],
+                     "start": res.get("start_index"),
+                     "objective_value": float(prog.c @ res["x_clarabel"]), "K": mat(Kc)},
+        "polished": pol is not None,
+        "objective_value": float(prog.c @ x),
+        "Y": mat(Y), "F": mat(F), "K": mat(K),
+        "closed_loop_eigs": eig_json(np.linalg.eigvals(Acl)),
+        "spectral_radius": spectral_radius(Acl),
+        "spectral_radius_squared_over_lambda": spectral_radius(Acl) ** 2 / prog.lam,
+        "equality_residual": float(np.max(np.abs(prog.E @ x))) if prog.E.size else 0.0,
+        "constraint_min_eigs": prog.min_eigs(x),
+    }
+    if pol is not None:
+        sv, g = pol["sv"], pol["gauge"]
+        out["kkt"] = {"residual": pol["residual"], "ranks": dict(zip(prog.names, pol["ranks"])),
+                      "gauge": g, "jacobian_min_singular_value": float(sv[-1 - g] / sv[0]),
+                      "jacobian_gauge_singular_values": vec(sv[len(sv) - g:] / sv[0]) if g else []}
+    cc = {"coordinates": "random: orthogonal times diag 10^U(-1/2,1/2) states, diag 10^U(-1/2,1/2) inputs, "
+                         "composed with each start"}
+    if alt is None:
+        cc["status"] = "solver_error"
+    else:
+        Ya, Fa, _ = prog.unpack(alt["x"])
+        Ka = Fa @ np.linalg.inv(Ya)
+        Yac, Fac, _ = prog.unpack(alt["x_clarabel"])
+        cc.update({"status": alt["clarabel"]["status"], "polished": alt["polish"] is not None,
+                   "start": "near the main solution" if alt["start_index"] == alt["starts"] - 1 else alt["start_index"],
+                   "objective_value": float(prog.c @ alt["x"]),
+                   "K_rel_diff": rel_change(Ka, K), "Y_rel_diff": rel_change(Ya, Y),
+                   "objective_rel_diff": abs(float(prog.c @ alt["x"]) - float(prog.c @ x)) / max(abs(float(prog.c @ x)), 1e-300),
+                   "K_rel_diff_clarabel": rel_change(Fac @ np.linalg.inv(Yac), Kc)})
+    out["cross_check"] = cc
+    out["unique_certified"] = bool(pol is not None and out["kkt"]["jacobian_min_singular_value"] > OBJ_UNIQUE_SV
+                                   and cc.get("polished") and cc["K_rel_diff"] <= OBJ_UNIQUE_DK)
+    return out, Y, F, e, K, Acl
+
+
+def limits_json(v):
+    return [None if not np.isfinite(t) else float(t) for t in v]
+
+
+def obj_case_head(name, plant, objective, alpha, lam, u_max, x_max, x0s):
+    return {"name": name, "plant": plant["name"], "n": int(plant["A"].shape[0]), "m": int(plant["B"].shape[1]),
+            "A": mat(plant["A"]), "B": mat(plant["B"]), "W": mat(plant["W"]),
+            "objective": objective, "alpha": alpha, "lambda": lam,
+            "input_limits": limits_json(u_max), "state_limits": limits_json(x_max),
+            "x0": [vec(x) for x in x0s]}
+
+
+def obj_program(plant, kind, alpha, lam, u_max, x_max, x0s, **kw):
+    n = plant["A"].shape[0]
+    H = [(np.eye(n)[j], float(xb)) for j, xb in enumerate(x_max) if np.isfinite(xb)]
+    return ObjProgram(plant["A"], plant["B"], plant["W"], alpha, lam, kind, x0s=x0s, u_max=u_max, H=H, **kw)
+
+
+def objective_cost_case(name, plant, alpha, lam, Q, R, N, u_max=None, x_max=None, x0s=None, rng=None):
+    n, m = plant["B"].shape
+    u_max = np.full(m, np.inf) if u_max is None else np.asarray(u_max, dtype=float)
+    x_max = np.full(n, np.inf) if x_max is None else np.asarray(x_max, dtype=float)
+    x0s = plant["x0s"] if x0s is None else x0s
+    prog = obj_program(plant, "cost", alpha, lam, u_max, x_max, x0s, Q=Q, R=R, N=N)
+    case = obj_case_head(name, plant, "cost", alpha, lam, u_max, x_max, x0s)
+    case.update({"Q": mat(Q), "R": mat(R), "N": mat(N), "limits_active": prog.use_limits})
+    res, alt = obj_solution(prog, name, rng, obj_cost_starts(prog))
+    if res is None:
+        case["status"] = "solver_error"
+        return case
+    fields, Y, F, X, K, Acl = obj_common_fields(prog, res, alt)
+    case.update(fields)
+    case["X"] = mat(X)
+    W = plant["W"]
+    Sinf = sym(sla.solve_discrete_lyapunov(Acl, W))
+    M = np.block([[Q, N], [N.T, R]])
+    Gm = np.block([[Sinf, Sinf @ K.T], [K @ Sinf, K @ Sinf @ K.T]])
+    true_cost = float(np.trace(M @ Gm))
+    P = sym(sla.solve_discrete_are(plant["A"], plant["B"], Q, R, s=N))
+    Klqr = -np.linalg.solve(R + plant["B"].T @ P @ plant["B"], plant["B"].T @ P @ plant["A"] + N.T)
+    lqr = float(np.trace(P @ W))
+    case.update({"Sigma_inf": mat(Sinf), "true_cost": true_cost, "lqr_cost": lqr, "K_lqr": mat(Klqr),
+                 "true_cost_over_lqr": true_cost / lqr, "bound_over_lqr": case["objective_value"] / lqr,
+                 "bound_over_true_cost": case["objective_value"] / true_cost})
+    return case
+
+
+def noise_free_input_peaks(Acl, K, x0s, steps):
+    """max over the x0 points and k = 0 .. steps-1 of |u_i[k]|, x[k+1] = Acl x[k], u = K x."""
+    pu = np.zeros(K.shape[0])
+    for x0 in x0s:
+        x = x0.copy()
+        for _ in range(steps):
+            pu = np.maximum(pu, np.abs(K @ x))
+            x = Acl @ x
+    return pu
+
+
+def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=None, rng=None):
+    """effort with the tie-break: stage 0: tau0 = min tr(W^-1 Y) over T, X0, U, S (attained); stage 1: the
+    effort program of the spec plus tr(W^-1 Y) <= rho tau0 (rho = OBJ_EFFORT_RHO). The spec's effort
+    program alone (no cap) is also solved and stored under spec_program (its infimum is not attained
+    when K can leave a stable open-loop mode uncontrolled: Y grows without bound along it)."""
+    n, m = plant["B"].shape
+    u_max = np.full(m, np.inf) if u_max is None else np.asarray(u_max, dtype=float)
+    x_max = np.full(n, np.inf) if x_max is None else np.asarray(x_max, dtype=float)
+    x0s = plant["x0s"] if x0s is None else x0s
+    Winv = sym(np.linalg.inv(plant["W"]))
+    case = obj_case_head(name, plant, "effort", alpha, lam, u_max, x_max, x0s)
+    s = np.where(np.isfinite(u_max), u_max, 1.0)
+    case["input_scales"] = vec(s)
+    T0 = inv_sqrt_spd(plant["W"])
+    # the spec's program as stated (no tie-break), W-normalised coordinates
+    spec = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s)
+    sp = obj_solve(spec.transformed(T0, np.eye(m)), name + " spec")
+    if sp is None:
+        case["spec_program"] = {"status": "solver_error"}
+    else:
+        Ys, Fs, gs = obj_back(spec.transformed(T0, np.eye(m)), sp["x"], T0, np.eye(m))
+        case["spec_program"] = {"status": sp["status"], "tolerance": sp["tol"], "gamma": gs,
+                                "K": mat(Fs @ np.linalg.inv(Ys)), "trace_winv_y": float(np.trace(Winv @ Ys))}
+    # stage 0
+    st0 = obj_program(plant, "ellipsoid", alpha, lam, u_max, x_max, x0s, weight=Winv)
+    starts0 = [(T0, np.eye(m)), (np.eye(n), np.eye(m))]
+    r0 = obj_pipeline(st0, name + " stage0", starts0)
+    if r0 is None:
+        case["status"] = "solver_error"
+        return case
+    tau0 = float(st0.c @ r0["x"])
+    tau = OBJ_EFFORT_RHO * tau0
+    prog = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s, weight=Winv, tau=tau)
+    # stage 1 from coordinates recentred on the stage-0 solution
+    Y0, F0, _ = st0.unpack(r0["x"])
+    res, alt = obj_solution(prog, name, rng, [obj_recentre(Y0, F0), (inv_sqrt_spd(Y0), np.eye(m))] + starts0)
+    case["tie_break"] = {"rule": "stage 0: tau0 = min tr(W^-1 Y) s.t. T(alpha, lambda), X0, U, S; "
+                                 "stage 1: min gamma s.t. the effort program and tr(W^-1 Y) <= rho tau0",
+                         "rho": OBJ_EFFORT_RHO, "tau0": tau0, "tau": tau,
+                         "stage0_status": r0["clarabel"]["status"], "stage0_polished": r0["polish"] is not None}
+    if res is None:
+        case["status"] = "solver_error"
+        return case
+    fields, Y, F, g, K, Acl = obj_common_fields(prog, res, alt)
+    case.update(fields)
+    case["gamma"] = g
+    case["trace_winv_y"] = float(np.trace(Winv @ Y))
+    case["guaranteed_peak"] = vec(s * np.sqrt(g))
+    case["input_bound"] = vec(np.sqrt(np.maximum(np.diag(F @ np.linalg.solve(Y, F.T)), 0.0)))
+    case["peak_inputs"] = vec(noise_free_input_peaks(Acl, K, x0s, OBJ_SIM_STEPS))
+    return case
+
+
+def objective_random_plant(rng, n, m, rho_target):
+    """A = randn(n,n)/sqrt(n) scaled to spectral radius rho_target, B = randn(n,m), W = G G^T/n + 0.1 I,
+    redrawn until PBH-controllable."""
+    draws = 0
+    while True:
+        draws += 1
+        A = rng.standard_normal((n, n)) / np.sqrt(n)
+        A *= rho_target / spectral_radius(A)
+        B = rng.standard_normal((n, m))
+        if pbh_min_sigma(A, B) > 1e-6:
+            break
+    W = random_spd(rng, n)
+    return {"name": f"random_n{n}_m{m}", "time": "discrete", "Ts": 1.0, "A": A, "B": B, "W": W,
+            "x0s": [rng.standard_normal(n)], "u_max": np.full(m, np.inf), "x_max": np.full(n, np.inf),
+            "draws": draws}
+
+
+OBJ_RANDOM = ((2, 1, 1.2), (3, 2, 0.9), (5, 1, 1.1), (8, 2, 1.3), (12, 3, 0.95), (16, 2, 1.15))
+OBJ_RANDOM_EFFORT = (3, 5, 8)  # n of the random plants that also get an effort case
+
+
+def make_objectives(outdir):
+    root = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+    qube = load_plant_toml(os.path.join(root, "plants", "qube_servo2.toml"))
+    n, m = qube["B"].shape
+    rng = np.random.default_rng(SEED + 7)  # cross-check coordinates
+    I, Im, Nz = np.eye(n), np.eye(m), np.zeros((n, m))
+    cases = []
+    for a in (0.01, 0.018, 0.1, 0.3):
+        cases.append(objective_cost_case(f"qube_cost_alpha{a:g}_lambda0.99", qube, a, 0.99, I, Im, Nz, rng=rng))
+    cases.append(objective_cost_case("qube_cost_alpha0.018_lambda0.9", qube, 0.018, 0.9, I, Im, Nz, rng=rng))
+    cases.append(objective_cost_case("qube_cost_q1_1_10_10_r0.1", qube, 0.018, 0.99, np.diag([1.0, 1.0, 10.0, 10.0]),
+                                     0.1 * Im, Nz, rng=rng))
+    cases.append(objective_cost_case("qube_cost_cross_term", qube, 0.018, 0.99, I, Im,
+                                     np.array([[0.01], [0.0], [0.02], [0.0]]), rng=rng))
+    cases.append(objective_cost_case("qube_cost_u10", qube, 0.018, 0.99, I, Im, Nz, u_max=[10.0], rng=rng))
+    for lam in (0.99, 0.95):
+        cases.append(objective_effort_case(f"qube_effort_lambda{lam:g}", qube, 0.018, lam, rng=rng))
+        cases.append(objective_effort_case(f"qube_effort_u10_lambda{lam:g}", qube, 0.018, lam, u_max=[10.0], rng=rng))
+    for fname in sorted(os.listdir(os.path.join(root, "plants"))):
+        if not fname.endswith(".toml") or fname == "qube_servo2.toml":
+            continue
+        pl = load_plant_toml(os.path.join(root, "plants", fname))
+        pn, pm = pl["B"].shape
+        tag = pl["name"]
+        cases.append(objective_cost_case(f"{tag}_cost", pl, 0.018, 0.99, np.eye(pn), np.eye(pm), np.zeros((pn, pm)), rng=rng))
+        if np.any(np.isfinite(pl["u_max"])) or np.any(np.isfinite(pl["x_max"])):
+            cases.append(objective_cost_case(f"{tag}_cost_limits", pl, 0.018, 0.99, np.eye(pn), np.eye(pm),
+                                             np.zeros((pn, pm)), u_max=pl["u_max"], x_max=pl["x_max"], rng=rng))
+            cases.append(objective_effort_case(f"{tag}_effort_limits", pl, 0.018, 0.99, u_max=pl["u_max"],
+                                               x_max=pl["x_max"], rng=rng))
+        for c in cases[-3:]:
+            if c["plant"] == tag:
+                c["plant_file"] = pl["file"]
+                c["plant_time"] = pl["time"]
+                if pl["time"] == "continuous":
+                    c["continuous"] = {"Ac": mat(pl["Ac"]), "Bc": mat(pl["Bc"]), "Wc": mat(pl["Wc"]), "Ts": pl["Ts"]}
+    prng = np.random.default_rng(SEED + 6)
+    for rn, rm, rho in OBJ_RANDOM:
+        pl = objective_random_plant(prng, rn, rm, rho)
+        extra = {"open_loop_spectral_radius": spectral_radius(pl["A"]), "draws": pl["draws"]}
+        c = objective_cost_case(pl["name"] + "_cost", pl, 0.018, 0.99, np.eye(rn), np.eye(rm), np.zeros((rn, rm)), rng=rng)
+        c.update(extra)
+        cases.append(c)
+        if rn in OBJ_RANDOM_EFFORT:
+            c = objective_effort_case(pl["name"] + "_effort", pl, 0.018, 0.99, rng=rng)
+            c.update(extra)
+            cases.append(c)
+    gen = generator_info(
+        "CVXPY + Clarabel solutions of the design-objective programs cost and effort (the objectives spec: "
+        "common constraints T(alpha, lambda): Z = A Y + B F with Z = Z^T imposed by its n(n-1)/2 upper-triangle "
+        "equalities, [[lambda Y, Z],[Z, Y]] >= 0 (L1), (Y - Z)/(2 alpha) - (1 + delta) W >= 0 (LW), delta = 1e-6; "
+        "limits (X0) [[1, x0^T],[x0, Y]] >= 0, (U) [[u_i^2, f_i],[f_i^T, Y]] >= 0, (S) Y_jj <= x_j^2 when some limit "
+        "is finite (cost) or always (effort, X0 for every x0 point); cost: [[Y - W, Z],[Z, Y]] >= 0 (C), [[X, F],[F^T, Y]] "
+        ">= 0 (X), minimise J = tr(Q Y) + 2 tr(N F) + tr(R X); effort: [[gamma, f_i/s_i],[f_i^T/s_i, Y]] >= 0 (G), "
+        "s_i = u_i if finite else 1, minimise gamma). Y, F, K = F Y^-1 (u = K x) in the plant's coordinates. "
+        "How each case is solved: Clarabel (tolerance ladder clarabel_settings.tolerances, first 'optimal' answer, "
+        "else the first 'optimal_inaccurate') on the program written in coordinates x' = T x, u' = D u (an exact "
+        "congruence of every block: the optimum maps back exactly), first T = W^-1/2, D = I, then again with T = Y^-1/2, "
+        "D = diag(K Y K^T)^-1/2 of that answer (recentred, so the solution is near Y = I: Clarabel is much more "
+        "accurate there); that answer is then polished by Newton steps on the KKT system with the active ranks read "
+        "off Clarabel's primal/dual pair (dual of block k = V_k V_k^T, S_k(x) V_k = 0), accepted when the KKT residual "
+        f"<= {OBJ_KKT_TOL} (1 + ||c||) and every block's unit-diagonal-scaled minimum eigenvalue >= -{OBJ_FEAS_TOL}; "
+        "polished = false: the Clarabel point is stored. clarabel.* is the unpolished answer. kkt.jacobian_min_singular_value "
+        "(column-scaled KKT Jacobian, smallest singular value beyond the gauge of the V_k rotations, relative to the "
+        "largest): far from 0 = the primal-dual optimum is locally unique, hence (convexity) unique. cross_check: the same "
+        "pipeline started from random coordinates (seeded), then polished: K_rel_diff = max|K_alt - K| / max|K|. "
+        "constraint_min_eigs: unit-diagonal-scaled smallest eigenvalue per block (1x1 blocks: value / max(1, |constant|)). "
+        "cost: true_cost = tr([[Q,N],[N^T,R]] [[S, S K^T],[K S, K S K^T]]), S = Sigma_inf = dlyap(A + BK, W); lqr_cost = "
+        "tr(P W), P = solve_discrete_are(A, B, Q, R, s=N), K_lqr its gain (u = K x). effort: the spec's program has no "
+        "minimiser when K can leave a stable open-loop mode with |mu| <= sqrt(lambda) uncontrolled (Y grows without "
+        "bound along it, gamma decreasing towards its infimum): spec_program is Clarabel's answer on it as stated "
+        "(solver-dependent, not a reference); the stored design is the tie-break (tie_break): stage 0 tau0 = min tr(W^-1 Y) "
+        f"over T, X0, U, S; stage 1 the effort program plus tr(W^-1 Y) <= rho tau0, rho = {OBJ_EFFORT_RHO:g}. "
+        "guaranteed_peak = s_i sqrt(gamma), input_bound = sqrt(f_i Y^-1 f_i^T), peak_inputs = max |u_i[k]| of the "
+        f"noise-free response from every x0 point over k = 0..{OBJ_SIM_STEPS - 1}. Continuous-time plant files are "
+        "discretised as in c2d.json (cont2discrete ZOH, Van Loan Wd). Random plants: A = randn/sqrt(n) scaled to the "
+        "spectral radius open_loop_spectral_radius, B = randn, W = G G^T/n + 0.1 I, x0 = randn(n), PBH-controllable. "
+        "null limit = unlimited.", SEED + 6)
+    gen["clarabel_settings"] = {"tolerances": list(OBJ_TOLS), "tol_gap_abs = tol_gap_rel = tol_feas": True,
+                                "max_iter": OBJ_MAX_ITER, "direct_solve_method": OBJ_KKT_METHOD, "other": "defaults"}
+    gen["delta"] = OBJ_DELTA
+    gen["effort_rho"] = OBJ_EFFORT_RHO
+    gen["cross_check_seed"] = SEED + 7
+    write_json(os.path.join(outdir, "objectives.json"), {"generator": gen, "cases": cases})
+    return cases
+
+
+# --------------------------------------------------------------------------
 def scipy_darex_cases():
     """The real-valued cases of SciPy's own DARE test suite
     (scipy/linalg/tests/test_solvers.py::TestSolveDiscreteAre, DAREX examples of
@@ -888,12 +1596,28 @@ def make_darex(outdir, rng):
     return cases
 
 
+def print_objectives(cases):
+    print("objectives.json:")
+    for c in cases:
+        cc = c.get("cross_check", {})
+        extra = (f"true/lqr={c['true_cost_over_lqr']:.4f} bound/lqr={c['bound_over_lqr']:.4f}" if c["objective"] == "cost"
+                 and "true_cost" in c else f"peak={c.get('guaranteed_peak')} sim={c.get('peak_inputs')}")
+        print(f"  {c['name']:<40} {c.get('status'):<18} polished={c.get('polished')} "
+              f"value={c.get('objective_value', float('nan')):.10g} rho^2/lam={c.get('spectral_radius_squared_over_lambda', float('nan')):.9f} "
+              f"dK_cross={cc.get('K_rel_diff', float('nan')):.1e} {extra}")
+    by = {}
+    for label, what, dt in OBJ_TIMINGS:
+        by.setdefault(label.split(" ")[0], []).append(dt)
+    print("objectives: CVXPY solve wall times (s, not stored): " +
+          ", ".join(f"{k} {sum(v):.2f} ({len(v)} solves)" for k, v in by.items()))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
-    ap.add_argument("--only", choices=["random_plants", "darex", "limits"],
-                    help="write only this fixture (random_plants.json, darex.json or limits.json)")
+    ap.add_argument("--only", choices=["random_plants", "darex", "limits", "objectives"],
+                    help="write only this fixture (random_plants.json, darex.json, limits.json or objectives.json)")
     args = ap.parse_args()
     outdir = os.path.normpath(args.outdir)
     os.makedirs(outdir, exist_ok=True)
@@ -915,12 +1639,17 @@ def main():
                   f"peak u={c.get('peak_inputs', ['-'])} rho={c.get('spectral_radius', float('nan')):.6f}")
         return 0
 
+    if args.only == "objectives":
+        print_objectives(make_objectives(outdir))
+        return 0
+
     ngd = make_ngd(outdir)
     dare = make_dare(outdir, np.random.default_rng(SEED + 2))
     dly = make_dlyap(outdir, np.random.default_rng(SEED + 3))
     c2d = make_c2d(outdir, np.random.default_rng(SEED + 4))
     make_darex(outdir, np.random.default_rng(SEED + 5))
     make_limits(outdir)
+    print_objectives(make_objectives(outdir))
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))
