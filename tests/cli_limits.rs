@@ -171,7 +171,7 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
         "({lo}, {hi}]"
     );
     // A real minimum, as quoted in the README: 0.88916 (the numerical one without limits is
-    // 0.0034). 1e-3 allows for the solver's accuracy at the bracket's ends.
+    // 0.0031). 1e-3 allows for the solver's accuracy at the bracket's ends.
     assert!((hi - 0.88916).abs() < 1e-3, "{hi}");
     // README's K ≈ [5.28, −44.99, 2.67, −3.74] and ρ = 0.9428, to 2 % (the solver's point at
     // the bracket's end moves with the backend).

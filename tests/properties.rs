@@ -191,7 +191,10 @@ fn ipm_outcome(
             ),
         ),
         Err(e) => {
-            let cfg = &ngd::retry_sequence(SolverChoice::Ipm)[0];
+            let steps = ngd::retry_sequence(SolverChoice::Ipm);
+            let Some(ngd::Step::Ipm(cfg)) = steps.iter().find(|s| matches!(s, ngd::Step::Ipm(_))) else {
+                panic!("the retry sequence has an ngd-ipm step")
+            };
             let (mut attempt, point) = ngd::solve::solve_ipm(p, params, opts, cfg, None);
             if let Some(v) = point {
                 attempt.failure = ngd::certify(p, params, v, None, &opts.tolerances).err();

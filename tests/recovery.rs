@@ -158,7 +158,7 @@ fn recovery_steps_are_recorded_in_summary_json() {
     let attempts = s["solver"]["attempts"].as_array().unwrap();
     assert!(attempts.len() >= 2, "{attempts:?}");
     assert_ne!(attempts[0]["status"], "Solved");
-    assert_eq!(attempts[0]["settings"]["label"], "blocks");
+    assert_eq!(attempts[0]["settings"]["label"], "faer");
     let last = attempts.last().unwrap();
     assert_eq!(last["certified"], true);
     assert_eq!(last["settings"]["balanced"], true);

@@ -31,6 +31,7 @@ mod layers;
 mod limits;
 mod limits_oracle;
 mod lqr_oracle;
+mod objectives;
 mod outputs_doc;
 mod progress;
 mod properties;

@@ -130,10 +130,10 @@ fn c_lqr_gain_with_real_poles_certifies_when_sqrt_lambda_covers_rho() {
 }
 
 /// Fastest contraction (docs/theory.md (d), numbers quoted there to their printed
-/// precision): Clarabel alone (the fallback off) stops at λ = 0.52, 0.49, 0.48 for
+/// precision): Clarabel alone (the fallback off) stops at λ = 0.52, 0.55, 0.48 for
 /// α = 0.01, 0.018, 0.025, a λ that differs between α values although the feasible set does
-/// not; with the solver-free pole-placement fallback the bisection reaches 0.0018, 0.0034,
-/// 0.0033. Every result is certified with its bracket within tolerance. A pole-placement
+/// not; with the solver-free pole-placement fallback the bisection reaches 0.0040, 0.0031,
+/// 0.0038. Every result is certified with its bracket within tolerance. A pole-placement
 /// gain with ρ² = 0.25 certifies independently.
 #[test]
 fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
@@ -145,9 +145,9 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
         ..Default::default()
     };
     for (alpha, solver_alone, with_fallback) in [
-        (0.01, "0.52", "0.0018"),
-        (0.018, "0.49", "0.0034"),
-        (0.025, "0.48", "0.0033"),
+        (0.01, "0.52", "0.0040"),
+        (0.018, "0.55", "0.0031"),
+        (0.025, "0.48", "0.0038"),
     ] {
         for (opts, want) in [(&alone, solver_alone), (&ngd::DesignOptions::default(), with_fallback)] {
             let a = ngd::min_lambda(&p, alpha, opts).unwrap();
@@ -163,7 +163,7 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
             // Where the numerics give out depends on the BLAS underneath: the quoted digits
             // are the default pure-Rust backend's (docs/theory.md says so); with OpenBLAS
             // they move (with the fallback 0.0048 at α = 0.01 and 0.0047 at α = 0.018, where
-            // the pure-Rust backend stops at 0.0018 and 0.0034), so there only the order of
+            // the pure-Rust backend stops at 0.0040 and 0.0031), so there only the order of
             // magnitude is checked: within a factor 4 of the quoted value.
             if cfg!(feature = "openblas") {
                 let quoted: f64 = want.parse().unwrap();

@@ -28,6 +28,10 @@ pub enum Objective {
     Cost(LqrWeights),
     /// The smallest guaranteed peak of every input over the x0 set, in units of its limit
     /// (1 for an unlimited input): min γ with x0ᵀY⁻¹x0 ≤ 1 and f_i Y⁻¹ f_iᵀ ≤ γ s_i².
+    /// Library only, not on the command line: without state limits the infimum is in
+    /// general not attained (Y grows along a stable mode the gain leaves alone, and γ falls
+    /// with it: tools/README.md, "objectives"), so the point is solver-dependent until the
+    /// tie-break measured there (a cap tr(W⁻¹Y) ≤ 10·min tr(W⁻¹Y)) is built.
     Effort,
 }
 
