@@ -18,6 +18,7 @@
 
 pub mod iterate;
 mod newton;
+mod pencil;
 mod popov;
 mod problem;
 
@@ -65,6 +66,11 @@ pub enum Method {
     /// Newton–Kleinman–Hewer from the stabilizing gain of a regularized problem (the robust
     /// path: any R with R + BᵀPB ≻ 0 at the solution).
     Newton,
+    /// The extended pencil's deflating subspace for the eigenvalues inside the unit circle,
+    /// by inverse-free spectral divide and conquer, then Newton polish: any DARE with a
+    /// stabilizing solution, indefinite weights included. The last resort when the others
+    /// fail (the command line's `--riccati` does not offer it).
+    Pencil,
 }
 
 impl Method {
@@ -74,6 +80,7 @@ impl Method {
             Method::Doubling => "doubling",
             Method::Plain => "plain",
             Method::Newton => "newton",
+            Method::Pencil => "pencil",
         }
     }
 
@@ -83,6 +90,7 @@ impl Method {
             Method::Doubling => "doubling passes",
             Method::Plain => "plain steps",
             Method::Newton => "doubling passes for the starting gain",
+            Method::Pencil => "divide-and-conquer steps",
         }
     }
 }
@@ -100,8 +108,9 @@ impl std::str::FromStr for Method {
             "doubling" => Ok(Method::Doubling),
             "plain" => Ok(Method::Plain),
             "newton" => Ok(Method::Newton),
+            "pencil" => Ok(Method::Pencil),
             _ => Err(Error::Usage(format!(
-                "unknown DARE method \"{s}\" (expected doubling, plain or newton)"
+                "unknown DARE method \"{s}\" (expected doubling, plain, newton or pencil)"
             ))),
         }
     }
@@ -291,8 +300,9 @@ pub fn check_symmetric(what: &str, name: &str, m: &DMatrix<f64>) -> Result<()> {
     Ok(())
 }
 
-/// The command line's rule: Q, R symmetric and the joint weight [[Q, N], [Nᵀ, R]] positive
-/// semidefinite (λ_min ≥ −[`DEF_TOL`]·max|λ|); R may be singular.
+/// The command line's rule for an LQR *cost*: Q, R symmetric and the joint weight
+/// [[Q, N], [Nᵀ, R]] positive semidefinite (λ_min ≥ −[`DEF_TOL`]·max|λ|); R may be singular.
+/// [`dare`] itself needs no definiteness: it solves every DARE with a stabilizing solution.
 pub fn check_joint_psd(what: &str, w: &LqrWeights) -> Result<()> {
     check_symmetric(what, "Q", &w.q)?;
     check_symmetric(what, "R", &w.r)?;
@@ -306,12 +316,12 @@ pub fn check_joint_psd(what: &str, w: &LqrWeights) -> Result<()> {
             "diag(Q, R)"
         };
         let which = match (linalg::min_eigenvalue_sym(&w.q)?, linalg::min_eigenvalue_sym(&w.r)?) {
-            (q, _) if q < -DEF_TOL * max => "Q is not positive semidefinite".to_string(),
-            (_, r) if r < -DEF_TOL * max => "R is not positive semidefinite".to_string(),
-            _ => format!("the joint weight {joint} is not positive semidefinite"),
+            (q, _) if q < -DEF_TOL * max => format!("Q is not positive semidefinite (smallest eigenvalue {q:.3e})"),
+            (_, r) if r < -DEF_TOL * max => format!("R is not positive semidefinite (smallest eigenvalue {r:.3e})"),
+            _ => format!("the joint weight {joint} is not positive semidefinite (smallest eigenvalue {min:.3e})"),
         };
         return Err(Error::Usage(format!(
-            "{what}: {which} (smallest eigenvalue of {joint}: {min:.3e})"
+            "{what}: {which}; an LQR cost needs a positive semidefinite joint weight [[Q, N], [Nᵀ, R]] (otherwise the cost is not bounded below for every input sequence, and the DARE's stabilizing solution need not be its minimum)"
         )));
     }
     Ok(())
@@ -325,6 +335,9 @@ struct Structure {
     /// unit-circle mode of A − BR⁻¹Nᵀ unobserved by Q − NR⁻¹Nᵀ), so a failed solve needs
     /// no search for a pencil eigenvalue on the circle.
     circle_checked: bool,
+    /// J = [[Q, N], [Nᵀ, R]] ⪰ 0: then R + BᵀPB ≻ 0 at the stabilizing solution; for an
+    /// indefinite J it need only be nonsingular.
+    joint_psd: bool,
 }
 
 /// Solves the DARE for the stabilizing P and returns K = −(R + BᵀPB)⁻¹(BᵀPA + Nᵀ) (u = K x).
@@ -365,22 +378,147 @@ pub fn dare(
     // integrator chains in units 10^±3 apart on which the doubling stalled at 1e-4).
     let t = linalg::osborne(a, &vec![0.0; a.nrows()]);
     let hat = pr.scaled(&t);
+    let psd = structure.joint_psd;
     let mut fallback = None;
     let mut solved = None;
-    if method != Method::Newton {
+    if matches!(method, Method::Doubling | Method::Plain) {
         if !structure.r_definite {
             fallback = Some(format!("{method} needs R ≻ 0 and R is singular"));
         } else {
-            match iterated(&pr, &hat, &t, method, opts) {
+            match iterated(&pr, &hat, &t, method, opts, psd) {
                 Ok(sol) => solved = Some(Ok(sol)),
                 Err(Error::Numerical(m)) => fallback = Some(m),
                 Err(e) => return Err(e),
             }
         }
     }
-    let solved = solved
-        .unwrap_or_else(|| robust(&pr, &hat, &t, opts, fallback).map(|s| DareSolution { requested: method, ..s }));
+    if solved.is_none() && method != Method::Pencil {
+        solved = Some(robust(&pr, &hat, &t, opts, fallback.take(), psd));
+    }
+    // The last resort (and the method asked for with `Method::Pencil`): the pencil's
+    // deflating subspace, which needs no definiteness at all.
+    let solved = match solved {
+        Some(Err(Error::Numerical(m))) => via_pencil(&pr, &hat, &t, opts, Some(m), psd),
+        None => via_pencil(&pr, &hat, &t, opts, fallback, psd),
+        Some(done) => done,
+    }
+    .map(|s| DareSolution { requested: method, ..s });
     judged(&pr, &hat, &structure, near_circle(opts.tol), solved)
+}
+
+/// The generalized DARE with a nonsingular E,
+///
+/// EᵀPE = Q + AᵀPA − (AᵀPB + N)(R + BᵀPB)⁻¹(BᵀPA + Nᵀ),
+///
+/// (python-control's `dare(A, B, Q, R, S, E)` and SciPy's `solve_discrete_are(..., e=E, s=S)`,
+/// with S = N), for the stabilizing P: the generalized eigenvalues of (A + BK, E) inside
+/// the unit circle, K = −(R + BᵀPB)⁻¹(BᵀPA + Nᵀ). `None` is E = I ([`dare`]).
+///
+/// Reduced exactly to a standard DARE: with Ã = E⁻¹A, B̃ = E⁻¹B and Y = EᵀPE,
+/// AᵀPA = ÃᵀYÃ, AᵀPB = ÃᵀYB̃ and BᵀPB = B̃ᵀYB̃, so the equation is the standard DARE
+/// Y = Q + ÃᵀYÃ − (ÃᵀYB̃ + N)(R + B̃ᵀYB̃)⁻¹(B̃ᵀYÃ + Nᵀ) with the same weights and the same
+/// gain, whose closed loop Ã + B̃K = E⁻¹(A + BK) has the generalized eigenvalues of
+/// (A + BK, E). Then P = E⁻ᵀYE⁻¹. The returned `eigenvalues` are those generalized
+/// eigenvalues, and `residual` is the generalized equation's own relative residual
+/// ‖F(P) − EᵀPE‖_F / ‖EᵀPE‖_F in the original data.
+///
+/// Errors: those of [`dare`] (for Ã, B̃), and [`Error::Usage`] for an E of the wrong shape,
+/// with a non-finite entry, or singular (relative σ_min(E) ≤ ε).
+pub fn dare_generalized(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    e: Option<&DMatrix<f64>>,
+    weights: &LqrWeights,
+    method: Method,
+    opts: &DareOptions,
+) -> Result<DareSolution> {
+    let Some(e) = e else {
+        return dare(a, b, weights, method, opts);
+    };
+    let n = a.nrows();
+    if e.shape() != (n, n) || !a.is_square() {
+        return Err(Error::Usage(format!(
+            "dare: E is {}x{}, expected {n}x{n} like A",
+            e.nrows(),
+            e.ncols()
+        )));
+    }
+    if !linalg::all_finite(e) {
+        return Err(Error::Usage("dare: E has a non-finite entry".into()));
+    }
+    let sv = linalg::singular_values(e)?;
+    let rel = sv.last().copied().unwrap_or(0.0) / sv.first().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
+    if !(rel > linalg::EPS) {
+        return Err(Error::Usage(format!(
+            "dare: E is singular (relative σ_min = {rel:.1e}); the generalized DARE needs a nonsingular E"
+        )));
+    }
+    if b.nrows() != n {
+        // Let dare() report the shape of B in its own words.
+        return dare(a, b, weights, method, opts);
+    }
+    let lu = e.clone().lu();
+    let singular = || Error::Usage("dare: E is singular".into());
+    let a_t = lu.solve(a).ok_or_else(singular)?;
+    let b_t = lu.solve(b).ok_or_else(singular)?;
+    let mut sol = dare(&a_t, &b_t, weights, method, opts)?;
+    // P = E⁻ᵀYE⁻¹: M = E⁻ᵀY, then P = (E⁻ᵀMᵀ)ᵀ.
+    let lut = e.transpose().lu();
+    let m = lut.solve(&sol.p).ok_or_else(singular)?;
+    let p = linalg::symmetrize(&lut.solve(&m.transpose()).ok_or_else(singular)?.transpose());
+    let pr = problem_of(a, b, weights);
+    let ete = e.transpose() * &p * e;
+    let residual = problem::relative_residual(&pr.map(&p)?, &ete);
+    let accept = opts.tol.max(ACCEPT_RESIDUAL);
+    if residual > accept {
+        return Err(Error::Numerical(format!(
+            "generalized DARE: relative residual {residual:.3e} > {accept:.0e} after P = E⁻ᵀYE⁻¹ (E is ill-conditioned: relative σ_min = {rel:.1e})"
+        )));
+    }
+    // K is the reduced problem's (the same gain: B̃ᵀYB̃ = BᵀPB and B̃ᵀYÃ = BᵀPA), the one
+    // whose closed loop gave the eigenvalues.
+    sol.p = p;
+    sol.residual = residual;
+    Ok(sol)
+}
+
+/// The pencil path ([`pencil`]) in balanced units, Newton polish in balanced and then
+/// original units, and the final checks; `fallback` is why the earlier methods did not
+/// produce P (kept in the result, or prefixed to an error).
+fn via_pencil(
+    pr: &Problem,
+    hat: &Problem,
+    t: &[f64],
+    opts: &DareOptions,
+    fallback: Option<String>,
+    psd: bool,
+) -> Result<DareSolution> {
+    let why = |m: String| match &fallback {
+        Some(f) => format!("{f}; then {m}"),
+        None => m,
+    };
+    let numerical = |e: Error| match e {
+        Error::Numerical(m) => Error::Numerical(why(m)),
+        e => e,
+    };
+    let res = pencil::solve(hat).map_err(numerical)?;
+    let before_h = hat.residual(&res.p)?;
+    let before = pr.residual(&unscale(&res.p, t))?;
+    let (ph, steps_h, _) = newton::polish(hat, res.p, before_h, opts).map_err(numerical)?;
+    let p = unscale(&ph, t);
+    let r = pr.residual(&p)?;
+    let (p, steps, residual) = newton::polish(pr, p, r, opts).map_err(numerical)?;
+    let accept = opts.tol.max(ACCEPT_RESIDUAL);
+    if residual > accept {
+        return Err(Error::Numerical(why(format!(
+            "DARE (pencil) did not converge: relative residual {residual:.3e} > {accept:.0e} after {} divide-and-conquer steps and {} Newton steps",
+            res.steps,
+            steps_h + steps
+        ))));
+    }
+    let mut sol = finish(pr, p, Method::Pencil, res.steps, steps_h + steps, residual, before, psd).map_err(numerical)?;
+    sol.fallback = fallback;
+    Ok(sol)
 }
 
 /// A solve's outcome, unless a unit-circle eigenvalue of the pencil is found when R is
@@ -449,7 +587,14 @@ fn unit_circle_evidence(pr: &Problem, hat: &Problem, hints: &[Complex<f64>]) -> 
 
 /// Doubling or plain iteration on the problem without N, Newton polish in balanced and then
 /// original units, and the final checks.
-fn iterated(pr: &Problem, hat: &Problem, t: &[f64], method: Method, opts: &DareOptions) -> Result<DareSolution> {
+fn iterated(
+    pr: &Problem,
+    hat: &Problem,
+    t: &[f64],
+    method: Method,
+    opts: &DareOptions,
+    psd: bool,
+) -> Result<DareSolution> {
     let (plain_hat, _) = hat.without_cross()?;
     let (ph, passes, before_h) = match method {
         Method::Plain => iterate::plain(&plain_hat, opts)?,
@@ -488,7 +633,7 @@ fn iterated(pr: &Problem, hat: &Problem, t: &[f64], method: Method, opts: &DareO
             method.pass_unit()
         )));
     }
-    finish(pr, p, method, passes, newton_steps, residual, before)
+    finish(pr, p, method, passes, newton_steps, residual, before, psd)
 }
 
 /// The robust path in balanced units, polished in the original units.
@@ -498,6 +643,7 @@ fn robust(
     t: &[f64],
     opts: &DareOptions,
     fallback: Option<String>,
+    psd: bool,
 ) -> Result<DareSolution> {
     let accept = opts.tol.max(ACCEPT_RESIDUAL);
     let why = |m: String| match &fallback {
@@ -529,6 +675,7 @@ fn robust(
         rob.steps + steps,
         residual,
         rob.first_residual,
+        psd,
     )
     .map_err(|e| match e {
         Error::Numerical(m) => Error::Numerical(why(m)),
@@ -538,8 +685,11 @@ fn robust(
     Ok(sol)
 }
 
-/// The gain, the closed loop and the checks every result passes: ρ(A + BK) < 1 and
-/// R + BᵀPB ≻ 0 (the Riccati map's inverse exists and the minimum is a minimum).
+/// The gain, the closed loop and the checks every result passes: ρ(A + BK) < 1 and, for a
+/// positive semidefinite joint weight (`psd`), R + BᵀPB ≻ 0 (the Riccati map's inverse exists
+/// and the minimum is a minimum); for an indefinite one R + BᵀPB nonsingular (the equation
+/// is defined; the stationary point need not be a minimum).
+#[allow(clippy::too_many_arguments)]
 fn finish(
     pr: &Problem,
     p: DMatrix<f64>,
@@ -548,6 +698,7 @@ fn finish(
     newton_steps: usize,
     residual: f64,
     residual_before_newton: f64,
+    psd: bool,
 ) -> Result<DareSolution> {
     let k = pr.gain(&p)?;
     let eigenvalues = linalg::eigenvalues(&(&pr.a + &pr.b * &k))?;
@@ -557,11 +708,18 @@ fn finish(
             "DARE ({method}): the solution does not stabilize: ρ(A + BK) = {closed_loop_radius:.9}"
         )));
     }
-    let s = &pr.r + pr.b.transpose() * &p * &pr.b;
-    let smin = linalg::min_eigenvalue_sym(&s)?;
-    if smin <= DEF_TOL * s.amax() {
+    let s = linalg::symmetrize(&(&pr.r + pr.b.transpose() * &p * &pr.b));
+    let es = linalg::sym_eigenvalues(&s)?;
+    let smin = es[0];
+    if psd && smin <= DEF_TOL * s.amax() {
         return Err(Error::Numerical(format!(
             "DARE ({method}): R + BᵀPB is not positive definite at the solution (smallest eigenvalue {smin:.3e})"
+        )));
+    }
+    let smallest = es.iter().fold(f64::INFINITY, |acc, x| acc.min(x.abs()));
+    if !psd && smallest <= DEF_TOL * es.amax() {
+        return Err(Error::Numerical(format!(
+            "DARE ({method}): R + BᵀPB is singular at the solution (smallest |eigenvalue| {smallest:.3e})"
         )));
     }
     Ok(DareSolution {
@@ -661,12 +819,12 @@ fn validate(pr: &Problem) -> Result<Structure> {
     // Ã = A − BR⁻¹Nᵀ is unobserved by Q̃ = Q − NR⁻¹Nᵀ ⪰ 0 (for N = 0: Ã = A, checked only
     // when A has an eigenvalue near the circle).
     // Without N, J ⪰ 0 ⇔ Q ⪰ 0 (R ≻ 0 here), an n×n instead of an (n+m)×(n+m) eigenproblem.
-    let joint = match (r_definite, &pr.n) {
-        (false, _) => None,
-        (true, None) => Some(linalg::sym_eigenvalues(&pr.q)?),
-        (true, Some(_)) => Some(linalg::sym_eigenvalues(&pr.joint_weight())?),
+    let psd = |m: &DMatrix<f64>| linalg::sym_eigenvalues(m).map(|e| e[0] >= -DEF_TOL * e.amax());
+    let joint_psd = match (r_definite, &pr.n) {
+        (true, None) => psd(&pr.q)?,
+        _ => psd(&pr.joint_weight())?,
     };
-    let circle_checked = joint.is_some_and(|e| e[0] >= -DEF_TOL * e.amax());
+    let circle_checked = r_definite && joint_psd;
     if circle_checked {
         let (plain, _) = pr.without_cross()?;
         let near = |z: &Complex<f64>| (z.norm() - 1.0).abs() <= 1e-6;
@@ -679,6 +837,7 @@ fn validate(pr: &Problem) -> Result<Structure> {
     Ok(Structure {
         r_definite,
         circle_checked,
+        joint_psd,
     })
 }
 

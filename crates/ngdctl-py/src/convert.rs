@@ -3,28 +3,29 @@
 //! the function's data arguments, positional or by keyword.
 
 use crate::core::{self, Noise};
+use crate::errors::{argument, dimension, usage};
 use nalgebra::{Complex, DMatrix};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
-/// `obj` as a real float64 array of any dimension; ValueError for complex, non-numeric or
-/// ragged input and, for a matrix (`bounded`), for entries that are not finite or exceed the
-/// plant file's magnitude. Parameters (α, λ) are left to the library's own checks.
+/// `obj` as a real float64 array of any dimension; `ArgumentError` for complex, non-numeric
+/// or ragged input and, for a matrix (`bounded`), `UsageError` for entries that are not
+/// finite or exceed the plant file's magnitude. Parameters (α, λ) are left to the library's own checks.
 fn real_array(name: &str, obj: &Bound<'_, PyAny>, bounded: bool) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let py = obj.py();
     let np = py.import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))
-        .map_err(|e| PyValueError::new_err(format!("{name}: not an array of numbers ({e})")))?;
+        .map_err(|e| argument(py, format!("{name}: not an array of numbers ({e})")))?;
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "i" | "u" | "f") {
         let dtype = arr.getattr("dtype")?.str()?.to_string();
-        return Err(PyValueError::new_err(format!(
-            "{name}: dtype {dtype} is not supported (expected real numbers: float64 or an integer type)"
-        )));
+        return Err(argument(
+            py,
+            format!("{name}: dtype {dtype} is not supported (expected real numbers: float64 or an integer type)"),
+        ));
     }
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", "float64")?;
@@ -40,11 +41,14 @@ fn real_array(name: &str, obj: &Bound<'_, PyAny>, bounded: bool) -> PyResult<(Ve
         .enumerate()
         .find(|(_, x)| bounded && (!x.is_finite() || x.abs() > core::MAX_ABS))
     {
-        return Err(PyValueError::new_err(format!(
-            "{name}: entry {} is {x:?} (entries must be finite, |x| <= {:e})",
-            index(&shape, i),
-            core::MAX_ABS
-        )));
+        return Err(usage(
+            py,
+            format!(
+                "{name}: entry {} is {x:?} (entries must be finite, |x| <= {:e})",
+                index(&shape, i),
+                core::MAX_ABS
+            ),
+        ));
     }
     Ok((shape, data))
 }
@@ -64,10 +68,28 @@ pub fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
     let (shape, data) = real_array(name, obj, true)?;
     match shape[..] {
         [r, c] if r > 0 && c > 0 => Ok(DMatrix::from_row_slice(r, c, &data)),
-        _ => Err(PyValueError::new_err(format!(
-            "{name}: expected a nonempty 2-D array, got shape {}",
-            shape_str(&shape)
-        ))),
+        _ => Err(dimension(
+            obj.py(),
+            format!("{name}: expected a nonempty 2-D array, got shape {}", shape_str(&shape)),
+        )),
+    }
+}
+
+/// A real array promoted to 2-D as python-control promotes its arguments
+/// (`np.array(x, ndmin=2)`): a scalar is 1x1, a 1-D array of length k one row (1 x k).
+pub fn promoted(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
+    let (shape, data) = real_array(name, obj, true)?;
+    match shape[..] {
+        [] => Ok(DMatrix::from_element(1, 1, data[0])),
+        [k] if k > 0 => Ok(DMatrix::from_row_slice(1, k, &data)),
+        [r, c] if r > 0 && c > 0 => Ok(DMatrix::from_row_slice(r, c, &data)),
+        _ => Err(dimension(
+            obj.py(),
+            format!(
+                "{name}: expected a scalar, a 1-D or a nonempty 2-D array, got shape {}",
+                shape_str(&shape)
+            ),
+        )),
     }
 }
 
@@ -76,10 +98,10 @@ pub fn vector(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     let (shape, data) = real_array(name, obj, false)?;
     match shape[..] {
         [] | [_] if !data.is_empty() => Ok(data),
-        _ => Err(PyValueError::new_err(format!(
-            "{name}: expected a nonempty 1-D array, got shape {}",
-            shape_str(&shape)
-        ))),
+        _ => Err(dimension(
+            obj.py(),
+            format!("{name}: expected a nonempty 1-D array, got shape {}", shape_str(&shape)),
+        )),
     }
 }
 
@@ -100,10 +122,13 @@ pub fn limit_args<'py>(
                 [n] if n > 0 => Some(vec![data]),
                 [k, n] if k > 0 && n > 0 => Some(data.chunks(n).map(<[f64]>::to_vec).collect()),
                 _ => {
-                    return Err(PyValueError::new_err(format!(
-                        "x0: expected one point (shape (n,)) or one point per row (shape (k, n)), got shape {}",
-                        shape_str(&shape)
-                    )))
+                    return Err(dimension(
+                        obj.py(),
+                        format!(
+                            "x0: expected one point (shape (n,)) or one point per row (shape (k, n)), got shape {}",
+                            shape_str(&shape)
+                        ),
+                    ))
                 }
             }
         }
@@ -120,10 +145,10 @@ pub fn scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     let (shape, data) = real_array(name, obj, false)?;
     match shape[..] {
         [] => Ok(data[0]),
-        _ => Err(PyValueError::new_err(format!(
-            "{name}: expected a scalar, got shape {}",
-            shape_str(&shape)
-        ))),
+        _ => Err(dimension(
+            obj.py(),
+            format!("{name}: expected a scalar, got shape {}", shape_str(&shape)),
+        )),
     }
 }
 
@@ -133,14 +158,18 @@ pub fn noise(obj: &Bound<'_, PyAny>) -> PyResult<Noise> {
     match shape[..] {
         [] => Ok(Noise::Scalar(data[0])),
         [r, c] if r > 0 && c > 0 => Ok(Noise::Matrix(DMatrix::from_row_slice(r, c, &data))),
-        _ => Err(PyValueError::new_err(format!(
-            "W: expected a scalar (s for s*I) or a nonempty 2-D array, got shape {}",
-            shape_str(&shape)
-        ))),
+        _ => Err(dimension(
+            obj.py(),
+            format!(
+                "W: expected a scalar (s for s*I) or a nonempty 2-D array, got shape {}",
+                shape_str(&shape)
+            ),
+        )),
     }
 }
 
-fn shape_str(shape: &[usize]) -> String {
+/// A shape as NumPy prints it: "(4,)", "(2, 3)".
+pub fn shape_str(shape: &[usize]) -> String {
     match shape {
         [d] => format!("({d},)"),
         _ => format!(
@@ -202,22 +231,36 @@ fn is_system(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
     Ok(obj.hasattr("A")? && obj.hasattr("B")? && obj.hasattr("dt")?)
 }
 
-fn system(obj: &Bound<'_, PyAny>) -> PyResult<System> {
-    let dt = obj.getattr("dt")?;
-    if dt.is_none() {
-        return Err(PyValueError::new_err(
-            "sys: dt is None (timebase unspecified): give a discrete-time system (dt > 0 or dt = True)",
-        ));
+/// Whether `obj` is a system object of another form (a `control.TransferFunction`, an FRD
+/// or any LTI object without A and B): it has a timebase `dt`, or is an instance of
+/// python-control's `LTI`.
+fn is_other_system(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if obj.hasattr("dt")? || obj.hasattr("num")? {
+        return Ok(true);
     }
-    let sample_time = if let Ok(flag) = dt.extract::<bool>() {
+    let module = obj.get_type().module().map(|m| m.to_string()).unwrap_or_default();
+    Ok(module == "control" || module.starts_with("control."))
+}
+
+/// The one hint of every refused system object.
+pub const STATE_SPACE_HINT: &str = "must be a discrete-time state-space system";
+
+fn system(obj: &Bound<'_, PyAny>) -> PyResult<System> {
+    let py = obj.py();
+    let dt = obj.getattr("dt")?;
+    // dt = None: timebase unspecified, which python-control treats as either continuous or
+    // discrete (its dlqr accepts it); so does ngdctl.
+    let sample_time = if dt.is_none() {
+        None
+    } else if let Ok(flag) = dt.extract::<bool>() {
         if !flag {
-            return Err(continuous());
+            return Err(continuous(py));
         }
         None
     } else {
         let ts = scalar("sys.dt", &dt)?;
-        if ts <= 0.0 {
-            return Err(continuous());
+        if ts.is_nan() || ts <= 0.0 {
+            return Err(continuous(py));
         }
         Some(ts)
     };
@@ -228,9 +271,22 @@ fn system(obj: &Bound<'_, PyAny>) -> PyResult<System> {
     })
 }
 
-fn continuous() -> PyErr {
-    PyValueError::new_err(
-        "sys: a continuous-time system (dt = 0); ngdctl designs for discrete time: discretise first, e.g. sys.sample(Ts) or control.c2d(sys, Ts)",
+fn continuous(py: Python<'_>) -> PyErr {
+    argument(
+        py,
+        format!("sys: a continuous-time system (dt = 0): the LTI system {STATE_SPACE_HINT}; ngdctl designs for discrete time: discretise first, e.g. sys.sample(Ts) or control.c2d(sys, Ts)"),
+    )
+}
+
+fn not_state_space(obj: &Bound<'_, PyAny>) -> PyErr {
+    let kind = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into());
+    argument(
+        obj.py(),
+        format!("sys: a {kind}: the LTI system {STATE_SPACE_HINT} (convert a transfer function with control.ss(sys))"),
     )
 }
 
@@ -243,19 +299,38 @@ pub fn unpack<'py>(
     names: &[&str],
     keywords: Vec<Option<Bound<'py, PyAny>>>,
 ) -> PyResult<(System, Vec<Option<Bound<'py, PyAny>>>)> {
+    unpack_with(func, args, names, keywords, false)
+}
+
+/// [`unpack`], with A and B given as arrays promoted as python-control promotes them
+/// ([`promoted`]) when `promote` is set (scalars for a one-state plant).
+pub fn unpack_with<'py>(
+    func: &str,
+    args: &Bound<'py, PyTuple>,
+    names: &[&str],
+    keywords: Vec<Option<Bound<'py, PyAny>>>,
+    promote: bool,
+) -> PyResult<(System, Vec<Option<Bound<'py, PyAny>>>)> {
+    let array = |name: &str, obj: &Bound<'py, PyAny>| match promote {
+        true => promoted(name, obj),
+        false => matrix(name, obj),
+    };
+    let py = args.py();
     let first = args
         .get_item(0)
-        .map_err(|_| PyTypeError::new_err(format!("{func}() missing required argument: 'A' (or a StateSpace)")))?;
+        .map_err(|_| argument(py, format!("{func}() missing required argument: 'A' (or a StateSpace)")))?;
     let (sys, skip) = if is_system(&first)? {
         (system(&first)?, 1)
+    } else if is_other_system(&first)? {
+        return Err(not_state_space(&first));
     } else {
         let b = args
             .get_item(1)
-            .map_err(|_| PyTypeError::new_err(format!("{func}() missing required argument: 'B'")))?;
+            .map_err(|_| argument(py, format!("{func}() missing required argument: 'B'")))?;
         (
             System {
-                a: matrix("A", &first)?,
-                b: matrix("B", &b)?,
+                a: array("A", &first)?,
+                b: array("B", &b)?,
                 sample_time: None,
             },
             2,
@@ -263,20 +338,23 @@ pub fn unpack<'py>(
     };
     let rest: Vec<_> = args.iter().skip(skip).collect();
     if rest.len() > names.len() {
-        return Err(PyTypeError::new_err(format!(
-            "{func}() takes at most {} positional arguments after (A, B) or sys ({}), {} given",
-            names.len(),
-            names.join(", "),
-            rest.len()
-        )));
+        return Err(argument(
+            py,
+            format!(
+                "{func}() takes at most {} positional arguments after (A, B) or sys ({}), {} given",
+                names.len(),
+                names.join(", "),
+                rest.len()
+            ),
+        ));
     }
     let mut values = keywords;
     for (i, v) in rest.into_iter().enumerate() {
         if values[i].is_some() {
-            return Err(PyTypeError::new_err(format!(
-                "{func}() got multiple values for argument '{}'",
-                names[i]
-            )));
+            return Err(argument(
+                py,
+                format!("{func}() got multiple values for argument '{}'", names[i]),
+            ));
         }
         values[i] = Some(v);
     }
@@ -285,6 +363,7 @@ pub fn unpack<'py>(
 
 /// A required argument from [`unpack`].
 pub fn required<'a, 'py>(func: &str, name: &str, v: &'a Option<Bound<'py, PyAny>>) -> PyResult<&'a Bound<'py, PyAny>> {
-    v.as_ref()
-        .ok_or_else(|| PyTypeError::new_err(format!("{func}() missing required argument: '{name}'")))
+    v.as_ref().ok_or_else(|| {
+        Python::attach(|py| argument(py, format!("{func}() missing required argument: '{name}' (not enough input arguments)")))
+    })
 }

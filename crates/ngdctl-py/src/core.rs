@@ -11,6 +11,7 @@ use ngdctl::plant::{self, MatrixOrScalar, PlantSpec};
 use ngdctl::riccati;
 
 pub use ngdctl::plant::Plant;
+pub use ngdctl::riccati::Method as DareMethod;
 pub use ngdctl::Error;
 
 /// The library's result type.
@@ -350,5 +351,43 @@ pub fn test_error(kind: &str) -> Option<Error> {
         "output" => Error::output("out", "test"),
         "partial" => Error::PartialFailure("test".into()),
         _ => return None,
+    })
+}
+
+/// A DARE method by name (`riccati::Method`'s names: "doubling", "plain", "newton",
+/// "pencil"); `None` for any other name.
+pub fn dare_method(name: &str) -> Option<DareMethod> {
+    name.parse().ok()
+}
+
+/// [`riccati::check_symmetric`]: `what: NAME is not symmetric (…)`, a usage error.
+pub fn check_symmetric(what: &str, name: &str, m: &DMatrix<f64>) -> Result<()> {
+    riccati::check_symmetric(what, name, m)
+}
+
+/// The stabilizing solution of the (generalized, with `e`) DARE
+/// EᵀPE = Q + AᵀPA − (AᵀPB + N)(R + BᵀPB)⁻¹(BᵀPA + Nᵀ) for any symmetric weights with a
+/// stabilizing solution (`riccati::dare_generalized`, default options): python-control's
+/// and SciPy's `dare`. Shapes and symmetry are the caller's to check first (the binding
+/// reports them as python-control does); the library checks them again.
+pub fn dare(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+    e: Option<&DMatrix<f64>>,
+    method: DareMethod,
+) -> Result<Lqr> {
+    let weights = riccati::LqrWeights {
+        q: q.clone(),
+        r: r.clone(),
+        n: n.cloned(),
+    };
+    let sol = riccati::dare_generalized(a, b, e, &weights, method, &riccati::DareOptions::default())?;
+    Ok(Lqr {
+        k: sol.k,
+        p: sol.p,
+        poles: sol.eigenvalues,
     })
 }

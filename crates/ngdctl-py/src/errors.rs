@@ -1,8 +1,10 @@
 //! The library's error kinds as Python exceptions, and the last-resort panic guard.
 //!
 //! `ngdctl.Error` is the base of every exception the library raises and carries the CLI's
-//! exit code (`exit_code`). Bad input is also a `ValueError` (`PlantError`, `UsageError`),
-//! so `except ValueError` catches it the way NumPy and SciPy users expect.
+//! exit code (`exit_code`). Bad input is also a `ValueError` (`PlantError`, `UsageError` and
+//! its `DimensionError`), so `except ValueError` catches it the way NumPy and SciPy users
+//! expect; an argument of the wrong kind is an `ArgumentError`, also a `TypeError` (the split
+//! of python-control's ControlDimension and ControlArgument).
 
 use crate::core::{self, Error};
 use pyo3::prelude::*;
@@ -27,6 +29,15 @@ class NumericalError(Error):
 class UsageError(Error, ValueError):
     """A bad parameter value: alpha <= 0, lam outside (0, 1), an unknown method (exit code 2)."""
     exit_code = 2
+
+class DimensionError(UsageError):
+    """An argument of the wrong shape or size, or arguments whose dimensions do not match
+    (a ValueError, like python-control's ControlDimension; exit code 2)."""
+
+class ArgumentError(UsageError, TypeError):
+    """An argument of the wrong kind: not real numbers, a continuous-time or transfer-function
+    system, Q or R not symmetric, missing or extra arguments, an unknown method (a TypeError,
+    like python-control's ControlArgument, and a UsageError, so also a ValueError; exit code 2)."""
 
 class PlantError(Error, ValueError):
     """The plant is not accepted: shapes, W not symmetric positive definite, a bad plant file (exit code 3)."""
@@ -54,10 +65,12 @@ class NotRepresentableError(Error):
 "#;
 
 /// The exception classes defined by [`HIERARCHY`], in the order they are exported.
-pub const NAMES: [&str; 9] = [
+pub const NAMES: [&str; 11] = [
     "Error",
     "NumericalError",
     "UsageError",
+    "DimensionError",
+    "ArgumentError",
     "PlantError",
     "NotStabilizableError",
     "InfeasibleError",
@@ -106,6 +119,29 @@ fn class_of(e: &Error) -> &'static str {
 /// A library error as an exception instance (message = the CLI's one-line message).
 pub fn instance<'py>(py: Python<'py>, e: &Error) -> PyResult<Bound<'py, PyAny>> {
     class(py, class_of(e))?.call1((e.to_string(), e.exit_code()))
+}
+
+/// A raised `ngdctl.<name>` (one of [`NAMES`]) with `message` and the class's exit code.
+pub fn new_err(py: Python<'_>, name: &str, message: impl Into<String>) -> PyErr {
+    match class(py, name).and_then(|c| c.call1((message.into(),))) {
+        Ok(obj) => PyErr::from_value(obj),
+        Err(err) => err,
+    }
+}
+
+/// `ngdctl.DimensionError` (a UsageError and a ValueError, exit code 2).
+pub fn dimension(py: Python<'_>, message: impl Into<String>) -> PyErr {
+    new_err(py, "DimensionError", message)
+}
+
+/// `ngdctl.ArgumentError` (a UsageError and a TypeError, exit code 2).
+pub fn argument(py: Python<'_>, message: impl Into<String>) -> PyErr {
+    new_err(py, "ArgumentError", message)
+}
+
+/// `ngdctl.UsageError` (a ValueError, exit code 2).
+pub fn usage(py: Python<'_>, message: impl Into<String>) -> PyErr {
+    new_err(py, "UsageError", message)
 }
 
 /// A library error as a raised exception.

@@ -7,10 +7,12 @@ mod convert;
 pub mod core;
 mod errors;
 
-use crate::convert::{array2, complex1, json, limit_args, matrix, noise, required, scalar, unpack, vector};
+use crate::convert::{
+    array2, complex1, json, limit_args, matrix, noise, promoted, required, scalar, unpack, unpack_with, vector,
+};
 use crate::core::Noise;
 use nalgebra::DMatrix;
-use pyo3::exceptions::PyValueError;
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -601,9 +603,12 @@ fn sign_factor(sign: &str) -> PyResult<Sign> {
     match sign {
         "ngdctl" => Ok(Sign::Ngdctl),
         "control" => Ok(Sign::Control),
-        other => Err(PyValueError::new_err(format!(
-            "sign: expected \"control\" (u = -K x) or \"ngdctl\" (u = K x), got {other:?}"
-        ))),
+        other => Err(Python::attach(|py| {
+            errors::usage(
+                py,
+                format!("sign: expected \"control\" (u = -K x) or \"ngdctl\" (u = K x), got {other:?}"),
+            )
+        })),
     }
 }
 
@@ -770,6 +775,250 @@ fn lqr<'py>(
     Ok((array2(py, &k), array2(py, &sol.p), complex1(py, &sol.poles)))
 }
 
+/// python-control's `_check_shape` for the DARE's data: square (when `square` or
+/// `symmetric`), then symmetric (the library's tolerance, max |M − Mᵀ| ≤ 1e-9·max |M|), then
+/// the shape (rows, cols). A wrong shape is a DimensionError, asymmetry an ArgumentError.
+#[allow(clippy::too_many_arguments)]
+fn check_shape(
+    py: Python<'_>,
+    func: &str,
+    name: &str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+    square: bool,
+    symmetric: bool,
+) -> PyResult<()> {
+    let (r, c) = m.shape();
+    if (square || symmetric) && r != c {
+        return Err(errors::dimension(
+            py,
+            format!("{func}: {name} must be a square matrix, got shape ({r}, {c})"),
+        ));
+    }
+    if symmetric {
+        core::check_symmetric(func, name, m).map_err(|e| errors::argument(py, e.to_string()))?;
+    }
+    if (r, c) != (rows, cols) {
+        return Err(errors::dimension(
+            py,
+            format!("{func}: Incompatible dimensions of {name} matrix; expected ({rows}, {cols}) but found ({r}, {c})"),
+        ));
+    }
+    Ok(())
+}
+
+/// `method=` of `dlqr` and `dare`: None is structured doubling.
+fn dare_method(py: Python<'_>, method: Option<Bound<'_, PyAny>>) -> PyResult<core::DareMethod> {
+    const NAMES: &str = "None, \"doubling\", \"plain\", \"newton\" or \"pencil\"";
+    let Some(obj) = method.filter(|m| !m.is_none()) else {
+        return Ok(core::DareMethod::default());
+    };
+    let name: String = obj
+        .extract()
+        .map_err(|_| errors::argument(py, format!("Unknown method {}: expected {NAMES}", obj.repr().map(|r| r.to_string()).unwrap_or_default())))?;
+    core::dare_method(&name).ok_or_else(|| {
+        let note = match name.as_str() {
+            "scipy" | "slycot" => " (python-control's solvers; ngdctl solves the DARE itself)",
+            _ => "",
+        };
+        errors::argument(py, format!("Unknown method {name:?}{note}: expected {NAMES}"))
+    })
+}
+
+/// Closed-loop eigenvalues as python-control returns them: ``numpy.linalg.eigvals``'s dtype
+/// (float64 when every eigenvalue is real) or, for a generalized problem (``scipy.linalg.eig``
+/// with E), always complex128.
+fn eigenvalues_out<'py>(py: Python<'py>, z: &[nalgebra::Complex<f64>], generalized: bool) -> Bound<'py, PyAny> {
+    match !generalized && z.iter().all(|z| z.im == 0.0) {
+        true => {
+            let re: Vec<f64> = z.iter().map(|z| z.re).collect();
+            numpy::ndarray::Array1::from(re).into_pyarray(py).into_any()
+        }
+        false => complex1(py, z),
+    }
+}
+
+/// The checks of python-control's `dare` in its order, then the library's solve: K (u = K x),
+/// P and the closed-loop eigenvalues. `s_name` is the cross weight's name ("N" for dlqr,
+/// "S" for dare).
+#[allow(clippy::too_many_arguments)]
+fn solve_dare(
+    py: Python<'_>,
+    func: &str,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    q: DMatrix<f64>,
+    r: Option<DMatrix<f64>>,
+    s: Option<DMatrix<f64>>,
+    e: Option<DMatrix<f64>>,
+    method: core::DareMethod,
+    s_name: &str,
+) -> PyResult<core::Lqr> {
+    let n = a.nrows();
+    check_shape(py, func, "A", &a, n, n, true, false)?;
+    let m = b.ncols();
+    check_shape(py, func, "B", &b, n, m, false, false)?;
+    check_shape(py, func, "Q", &q, n, n, true, true)?;
+    let r = r.unwrap_or_else(|| DMatrix::identity(m, m));
+    check_shape(py, func, "R", &r, m, m, true, true)?;
+    if let Some(e) = &e {
+        check_shape(py, func, "E", e, n, n, true, false)?;
+    }
+    if let Some(s) = &s {
+        check_shape(py, func, s_name, s, n, m, false, false)?;
+    }
+    errors::run(py, move || core::dare(&a, &b, &q, &r, s.as_ref(), e.as_ref(), method))
+}
+
+/// Discrete-time linear quadratic regulator: a drop-in for python-control's ``dlqr``.
+///
+/// Call as ``dlqr(A, B, Q, R[, N])`` or ``dlqr(sys, Q, R[, N])`` with a discrete-time
+/// ``StateSpace`` (``dt > 0``, ``True`` or ``None``). Solves the DARE
+/// S = Q + A^T S A - (A^T S B + N)(R + B^T S B)^-1 (B^T S A + N^T) for its stabilizing
+/// solution and returns python-control's gain, for **u = -K x**:
+/// K = (R + B^T S B)^-1 (B^T S A + N^T). Scalars and 1-D arrays are promoted as
+/// python-control promotes them (``np.array(x, ndmin=2)``: a scalar is 1x1, a 1-D array one
+/// row). Any symmetric weights with a stabilizing solution are solved, an indefinite Q or
+/// joint weight [[Q, N], [N^T, R]] included (``lqr`` keeps the CLI's rule that the joint
+/// weight of an LQR cost be positive semidefinite).
+///
+/// Parameters
+/// ----------
+/// A, B : array_like
+///     The plant (or a discrete-time StateSpace in place of both).
+/// Q, R : array_like
+///     State and input weights, symmetric; R may be singular (the DARE needs only
+///     R + B^T S B nonsingular at the solution).
+/// N : array_like, optional
+///     Cross weight of the stage cost x^T Q x + 2 x^T N u + u^T R u.
+/// method : {None, "doubling", "plain", "newton", "pencil"}, optional
+///     The first DARE method tried (None: structured doubling); the others follow when it
+///     cannot give the stabilizing solution (docs/lqr.md).
+///
+/// Returns
+/// -------
+/// K : ndarray, shape (m, n)
+///     The gain for u = -K x (python-control's and MATLAB's sign; ``-K`` is ngdctl's).
+/// S : ndarray, shape (n, n)
+///     The stabilizing solution of the DARE.
+/// E : ndarray, shape (n,)
+///     The closed-loop eigenvalues, eig(A - B K), by descending modulus; float64 when all are
+///     real, like ``numpy.linalg.eigvals``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     Arrays of the wrong shape or mismatched dimensions (a ValueError).
+/// ArgumentError
+///     Not enough arguments, a continuous-time or transfer-function system, Q or R not
+///     symmetric, non-numeric arrays, an unknown method (a TypeError).
+/// NotStabilizableError
+///     (A, B) is not stabilizable.
+/// InfeasibleError
+///     No stabilizing solution exists (exit code 5), e.g. a unit-circle mode the weights do not
+///     see: python-control returns a non-stabilizing K there without a warning.
+/// NumericalError
+///     No method reached the residual.
+#[pyfunction]
+#[pyo3(
+    signature = (*args, Q=None, R=None, N=None, method=None),
+    text_signature = "(A, B, Q, R, N=None, *, method=None)"
+)]
+#[allow(non_snake_case)]
+fn dlqr<'py>(
+    py: Python<'py>,
+    args: &Bound<'py, PyTuple>,
+    Q: Option<Bound<'py, PyAny>>,
+    R: Option<Bound<'py, PyAny>>,
+    N: Option<Bound<'py, PyAny>>,
+    method: Option<Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let (sys, v) = unpack_with("dlqr", args, &["Q", "R", "N"], vec![Q, R, N], true)?;
+    let q = promoted("Q", required("dlqr", "Q", &v[0])?)?;
+    let r = promoted("R", required("dlqr", "R", &v[1])?)?;
+    let cross = v[2]
+        .as_ref()
+        .filter(|x| !x.is_none())
+        .map(|x| promoted("N", x))
+        .transpose()?;
+    let method = dare_method(py, method)?;
+    let sol = solve_dare(py, "dlqr", sys.a, sys.b, q, Some(r), cross, None, method, "N")?;
+    Ok((array2(py, &-sol.k), array2(py, &sol.p), eigenvalues_out(py, &sol.poles, false)))
+}
+
+/// The discrete-time algebraic Riccati equation: a drop-in for python-control's ``dare``.
+///
+/// ``X, L, G = dare(A, B, Q, R)`` solves A^T X A - X - A^T X B (B^T X B + R)^-1 B^T X A + Q = 0;
+/// ``dare(A, B, Q, R, S, E)`` the generalized equation
+/// A^T X A - E^T X E - (A^T X B + S)(B^T X B + R)^-1 (B^T X A + S^T) + Q = 0 with a
+/// nonsingular E. Returns the stabilizing solution X (every closed-loop eigenvalue inside the
+/// unit circle) for any symmetric Q, R with one, indefinite weights included, as SciPy's
+/// ``solve_discrete_are`` does, and checks it (residual, closed-loop spectral radius < 1).
+///
+/// Parameters
+/// ----------
+/// A, B, Q : array_like
+///     Scalars and 1-D arrays are promoted as python-control promotes them.
+/// R : array_like, optional
+///     Symmetric; None is the identity.
+/// S : array_like, shape (n, m), optional
+///     Cross term.
+/// E : array_like, shape (n, n), optional
+///     Nonsingular; the problem is reduced exactly to a standard DARE (docs/lqr.md).
+/// stabilizing : bool, optional
+///     Only True: ngdctl returns only the stabilizing solution.
+/// method : {None, "doubling", "plain", "newton", "pencil"}, optional
+///     The first DARE method tried (None: structured doubling).
+///
+/// Returns
+/// -------
+/// X : ndarray, shape (n, n)
+///     The stabilizing solution.
+/// L : ndarray, shape (n,)
+///     The closed-loop eigenvalues, eig(A - B G) (generalized eigenvalues of (A - B G, E) when
+///     E is given, then always complex like ``scipy.linalg.eig``), by descending modulus.
+/// G : ndarray, shape (m, n)
+///     G = (B^T X B + R)^-1 (B^T X A + S^T) (u = -G x).
+///
+/// Raises
+/// ------
+/// DimensionError, ArgumentError, NotStabilizableError, InfeasibleError, NumericalError
+///     As for ``dlqr``; a singular E is a UsageError.
+#[pyfunction]
+#[pyo3(signature = (A, B, Q, R=None, S=None, E=None, stabilizing=true, method=None))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn dare<'py>(
+    py: Python<'py>,
+    A: Bound<'py, PyAny>,
+    B: Bound<'py, PyAny>,
+    Q: Bound<'py, PyAny>,
+    R: Option<Bound<'py, PyAny>>,
+    S: Option<Bound<'py, PyAny>>,
+    E: Option<Bound<'py, PyAny>>,
+    stabilizing: bool,
+    method: Option<Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    if !stabilizing {
+        return Err(errors::argument(
+            py,
+            "dare: stabilizing=False is not supported: ngdctl returns only the stabilizing solution",
+        ));
+    }
+    let opt = |name: &str, v: &Option<Bound<'py, PyAny>>| {
+        v.as_ref()
+            .filter(|x| !x.is_none())
+            .map(|x| promoted(name, x))
+            .transpose()
+    };
+    let (a, b, q) = (promoted("A", &A)?, promoted("B", &B)?, promoted("Q", &Q)?);
+    let (r, s, e) = (opt("R", &R)?, opt("S", &S)?, opt("E", &E)?);
+    let method = dare_method(py, method)?;
+    let generalized = e.is_some();
+    let sol = solve_dare(py, "dare", a, b, q, r, s, e, method, "S")?;
+    Ok((array2(py, &sol.p), eigenvalues_out(py, &sol.poles, generalized), array2(py, &-sol.k)))
+}
+
 /// Read and validate a plant file (``ngdctl plant check``'s rules).
 ///
 /// Parameters
@@ -842,6 +1091,8 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(min_lambda, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(dlqr, m)?)?;
+    m.add_function(wrap_pyfunction!(dare, m)?)?;
     m.add_function(wrap_pyfunction!(load_plant, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
@@ -860,6 +1111,8 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "min_lambda",
         "sweep",
         "lqr",
+        "dlqr",
+        "dare",
         "load_plant",
         "Design",
         "Plant",
