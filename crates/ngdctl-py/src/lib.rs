@@ -12,7 +12,6 @@ use crate::convert::{
 };
 use crate::core::Noise;
 use nalgebra::DMatrix;
-use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -826,19 +825,6 @@ fn dare_method(py: Python<'_>, method: Option<Bound<'_, PyAny>>) -> PyResult<cor
     })
 }
 
-/// Closed-loop eigenvalues as python-control returns them: ``numpy.linalg.eigvals``'s dtype
-/// (float64 when every eigenvalue is real) or, for a generalized problem (``scipy.linalg.eig``
-/// with E), always complex128.
-fn eigenvalues_out<'py>(py: Python<'py>, z: &[nalgebra::Complex<f64>], generalized: bool) -> Bound<'py, PyAny> {
-    match !generalized && z.iter().all(|z| z.im == 0.0) {
-        true => {
-            let re: Vec<f64> = z.iter().map(|z| z.re).collect();
-            numpy::ndarray::Array1::from(re).into_pyarray(py).into_any()
-        }
-        false => complex1(py, z),
-    }
-}
-
 /// The checks of python-control's `dare` in its order, then the library's solve: K (u = K x),
 /// P and the closed-loop eigenvalues. `s_name` is the cross weight's name ("N" for dlqr,
 /// "S" for dare).
@@ -902,9 +888,9 @@ fn solve_dare(
 ///     The gain for u = -K x (python-control's and MATLAB's sign; ``-K`` is ngdctl's).
 /// S : ndarray, shape (n, n)
 ///     The stabilizing solution of the DARE.
-/// E : ndarray, shape (n,)
-///     The closed-loop eigenvalues, eig(A - B K), by descending modulus; float64 when all are
-///     real, like ``numpy.linalg.eigvals``.
+/// E : ndarray, shape (n,), complex
+///     The closed-loop eigenvalues, eig(A - B K), by descending modulus (complex128, as
+///     python-control returns them from ``scipy.linalg.eigvals``).
 ///
 /// Raises
 /// ------
@@ -944,7 +930,7 @@ fn dlqr<'py>(
         .transpose()?;
     let method = dare_method(py, method)?;
     let sol = solve_dare(py, "dlqr", sys.a, sys.b, q, Some(r), cross, None, method, "N")?;
-    Ok((array2(py, &-sol.k), array2(py, &sol.p), eigenvalues_out(py, &sol.poles, false)))
+    Ok((array2(py, &-sol.k), array2(py, &sol.p), complex1(py, &sol.poles)))
 }
 
 /// The discrete-time algebraic Riccati equation: a drop-in for python-control's ``dare``.
@@ -975,9 +961,9 @@ fn dlqr<'py>(
 /// -------
 /// X : ndarray, shape (n, n)
 ///     The stabilizing solution.
-/// L : ndarray, shape (n,)
-///     The closed-loop eigenvalues, eig(A - B G) (generalized eigenvalues of (A - B G, E) when
-///     E is given, then always complex like ``scipy.linalg.eig``), by descending modulus.
+/// L : ndarray, shape (n,), complex
+///     The closed-loop eigenvalues, eig(A - B G) (the generalized eigenvalues of (A - B G, E)
+///     when E is given), by descending modulus.
 /// G : ndarray, shape (m, n)
 ///     G = (B^T X B + R)^-1 (B^T X A + S^T) (u = -G x).
 ///
@@ -1014,9 +1000,8 @@ fn dare<'py>(
     let (a, b, q) = (promoted("A", &A)?, promoted("B", &B)?, promoted("Q", &Q)?);
     let (r, s, e) = (opt("R", &R)?, opt("S", &S)?, opt("E", &E)?);
     let method = dare_method(py, method)?;
-    let generalized = e.is_some();
     let sol = solve_dare(py, "dare", a, b, q, r, s, e, method, "S")?;
-    Ok((array2(py, &sol.p), eigenvalues_out(py, &sol.poles, generalized), array2(py, &-sol.k)))
+    Ok((array2(py, &sol.p), complex1(py, &sol.poles), array2(py, &-sol.k)))
 }
 
 /// Read and validate a plant file (``ngdctl plant check``'s rules).

@@ -140,20 +140,25 @@ def test_kinds_no_input_reaches(kind, cls, code):
 
 
 @pytest.mark.parametrize(
-    "bad,match",
+    "bad,match,cls",
     [
-        (np.eye(4, dtype=complex), "dtype complex128 is not supported"),
-        (np.ones(4), r"expected a nonempty 2-D array, got shape \(4,\)"),
-        (np.full((4, 4), np.nan), r"entry \[0, 0\] is NaN"),
-        ([[1, 2], [3]], "not an array of numbers"),
-        ([["a"]], "dtype <U1 is not supported"),
-        (np.zeros((0, 4)), r"got shape \(0, 4\)"),
+        (np.eye(4, dtype=complex), "dtype complex128 is not supported", ngdctl.ArgumentError),
+        (np.ones(4), r"expected a nonempty 2-D array, got shape \(4,\)", ngdctl.DimensionError),
+        (np.full((4, 4), np.nan), r"entry \[0, 0\] is NaN", ngdctl.UsageError),
+        ([[1, 2], [3]], "not an array of numbers", ngdctl.ArgumentError),
+        ([["a"]], "dtype <U1 is not supported", ngdctl.ArgumentError),
+        (np.zeros((0, 4)), r"got shape \(0, 4\)", ngdctl.DimensionError),
     ],
 )
-def test_bad_arrays_are_value_errors(qube, bad, match):
+def test_bad_arrays_are_value_errors(qube, bad, match, cls):
+    # Every bad array is an ngdctl.Error with the CLI's usage exit code, and still a
+    # ValueError: a wrong shape is a DimensionError, a wrong kind an ArgumentError (also a
+    # TypeError, python-control's ControlArgument), a bad value a plain UsageError.
     with pytest.raises(ValueError, match=match) as info:
         ngdctl.design(bad, qube.B, 1e-4, 0.018)
-    assert not isinstance(info.value, ngdctl.Error)
+    assert type(info.value) is cls
+    assert isinstance(info.value, ngdctl.Error) and info.value.exit_code == 2
+    assert isinstance(info.value, TypeError) == (cls is ngdctl.ArgumentError)
 
 
 def test_bad_scalars_and_signs(qube):
@@ -199,3 +204,8 @@ def test_hierarchy():
     assert issubclass(ngdctl.UsageError, ValueError) and issubclass(ngdctl.PlantError, ValueError)
     assert issubclass(ngdctl.NotStabilizableError, ngdctl.PlantError)
     assert not issubclass(ngdctl.InfeasibleError, ValueError)
+    for name in ["DimensionError", "ArgumentError"]:
+        cls = getattr(ngdctl, name)
+        assert issubclass(cls, ngdctl.UsageError) and cls.exit_code == 2 and cls.__module__ == "ngdctl"
+    assert issubclass(ngdctl.DimensionError, ValueError) and not issubclass(ngdctl.DimensionError, TypeError)
+    assert issubclass(ngdctl.ArgumentError, TypeError)
