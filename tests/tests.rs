@@ -21,6 +21,7 @@ mod cli_plant;
 mod cli_sweep;
 mod concurrency;
 mod corpus;
+mod dare_indefinite;
 mod darex;
 mod design_oracle;
 mod exit_codes;

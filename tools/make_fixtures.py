@@ -6,8 +6,9 @@ Usage (from the repository root):
     pip install -r tools/requirements.txt
     python3 tools/make_fixtures.py [--outdir tests/fixtures]
 
-Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits}.json (`--only darex` for darex.json,
-`--only limits` for limits.json, `--only random_plants` for random_plants.json).  The output is
+Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,dare_indefinite}.json (`--only darex`
+for darex.json, `--only limits` for limits.json, `--only random_plants` for random_plants.json,
+`--only dare_indefinite` for dare_indefinite.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
 the script twice with the same package versions gives byte-identical files.
 
@@ -888,12 +889,132 @@ def make_darex(outdir, rng):
     return cases
 
 
+# --------------------------------------------------------------------------
+# dare_indefinite.json (issue 31): DAREs with indefinite weights and a nonsingular E
+# --------------------------------------------------------------------------
+def extended_pencil(A, B, Q, R, S, E):
+    """(H, J) of SciPy's extended pencil H v = lambda J v, with E and the cross term S."""
+    n, m = B.shape
+    Z = np.zeros
+    H = np.block([[A, Z((n, n)), B], [-Q, E.T, -S], [S.T, Z((m, n)), R]])
+    J = np.block([[E, Z((n, n)), Z((n, m))], [Z((n, n)), A.T, Z((n, m))], [Z((m, n)), -B.T, Z((m, m))]])
+    return H, J
+
+
+def pencil_eigs(A, B, Q, R, S, E):
+    H, J = extended_pencil(A, B, Q, R, S, E)
+    w = sla.eig(H, J, right=False)
+    return w[np.isfinite(w)]
+
+
+def dare_indefinite_case(name, A, B, Q, R, S=None, E=None, source=""):
+    n, m = B.shape
+    Sz = np.zeros((n, m)) if S is None else S
+    Ee = np.eye(n) if E is None else E
+    w = pencil_eigs(A, B, Q, R, Sz, Ee)
+    dist = float(np.min(np.abs(np.abs(w) - 1)))
+    inside = w[np.abs(w) < 1]
+    c = {"name": name, "source": source, "A": mat(A), "B": mat(B), "Q": mat(Q), "R": mat(R),
+         "q_min_eig": min_eig_sym(Q),
+         "joint_min_eig": min_eig_sym(np.block([[Q, Sz], [Sz.T, R]])),
+         "pencil_min_distance_to_circle": dist, "pencil_eigs_inside": int(inside.size)}
+    if S is not None:
+        c["N"] = mat(S)
+    if E is not None:
+        c["E"] = mat(E)
+    c["expect"] = "infeasible" if dist < 1e-9 else "solve"
+    if c["expect"] == "solve":
+        c["closed_loop_eigenvalues"] = eig_json(inside)
+        try:
+            X = sym(sla.solve_discrete_are(A, B, Q, R, e=E, s=S))
+            G = np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A + Sz.T)
+            res = float(np.linalg.norm(Ee.T @ X @ Ee - (Q + A.T @ X @ A - (A.T @ X @ B + Sz) @ G)) / np.linalg.norm(X))
+            rho = float(np.max(np.abs(sla.eig(A - B @ G, Ee, right=False))))
+            ok = res < 1e-10 and rho < 1 - 1e-6
+        except np.linalg.LinAlgError as e:
+            ok, res, rho, why = False, None, None, str(e)
+        if ok:
+            c["P_scipy"] = mat(X)
+            c["K"] = mat(-G)
+            c["residual_scipy"] = res
+        else:
+            c["P_scipy"] = None
+            c["scipy_failure"] = why if res is None else f"residual {res:.1e}, rho {rho:.6f}"
+    return c
+
+
+def random_indefinite_dare(rng, kind):
+    n, m = int(rng.integers(1, 7)), int(rng.integers(1, 4))
+    A = rng.standard_normal((n, n)) * rng.uniform(0.3, 1.5) / np.sqrt(n)
+    B = rng.standard_normal((n, m))
+    M = rng.standard_normal((n + m, n + m))
+    J = M + M.T
+    S = None
+    if kind == "Q":
+        Q, R = J[:n, :n], np.eye(m) * rng.uniform(0.5, 3)
+    elif kind == "joint":
+        Q, S, R = J[:n, :n], J[:n, n:], J[n:, n:] + 3 * np.eye(m)
+    elif kind == "R":
+        Q, R = J[:n, :n] + 5 * np.eye(n), J[n:, n:]
+    else:
+        Q, S, R = J[:n, :n], J[:n, n:], J[n:, n:]
+    E = np.eye(n) + 0.3 * rng.standard_normal((n, n)) if rng.uniform() < 0.4 else None
+    return A, B, sym(Q), sym(R), S, E
+
+
+def make_dare_indefinite(outdir, rng):
+    a1 = np.array([[-0.6, 0], [-0.1, -0.4]])
+    cases = [
+        dare_indefinite_case("mateqn_dare_1", a1, np.array([[2., 1], [0, 1]]), np.array([[2., 1], [1, 0]]),
+                             np.eye(2), source="python-control mateqn_test.py test_dare"),
+        dare_indefinite_case("mateqn_dare_2", np.array([[1., 0], [-1, 1]]), np.array([[1.], [0]]),
+                             np.array([[0., 1], [1, 1]]), np.array([[2.]]), source="python-control mateqn_test.py test_dare"),
+        dare_indefinite_case("mateqn_dare_g", a1, np.array([[1., 5], [2, 4]]), np.array([[2., 1], [1, 3]]), np.eye(2),
+                             S=np.array([[1., 0], [2, 0]]), E=np.array([[2., 1], [1, 2]]),
+                             source="python-control mateqn_test.py test_dare_g"),
+        dare_indefinite_case("mateqn_dare_g2", a1, np.array([[1.], [2]]), np.array([[2., 1], [1, 3]]), np.array([[1.]]),
+                             S=np.array([[1.], [2]]), E=np.array([[2., 1], [1, 2]]),
+                             source="python-control mateqn_test.py test_dare_g2"),
+    ]
+    # Random indefinite weights: per kind, two cases SciPy solves, one it cannot (its
+    # symplectic check fails although the pencil has n eigenvalues inside the circle) and one
+    # whose pencil has an eigenvalue on the unit circle (no stabilizing solution).
+    for kind in ["Q", "joint", "R", "all"]:
+        want = {"scipy": 2, "scipy_fails": 1, "infeasible": 1}
+        tries = 0
+        while any(want.values()) and tries < 2000:
+            tries += 1
+            A, B, Q, R, S, E = random_indefinite_dare(rng, kind)
+            c = dare_indefinite_case("", A, B, Q, R, S=S, E=E, source=f"random, indefinite {kind}")
+            cat = ("infeasible" if c["expect"] == "infeasible"
+                   else "scipy" if c["P_scipy"] is not None else "scipy_fails")
+            if cat == "scipy_fails" and c["pencil_min_distance_to_circle"] < 1e-3:
+                continue
+            if want[cat]:
+                want[cat] -= 1
+                c["name"] = f"random_{kind}_{cat}_{2 - want[cat] if cat == 'scipy' else 1}" + ("_E" if E is not None else "")
+                cases.append(c)
+    gen = generator_info(
+        "DAREs with indefinite weights and a nonsingular E (issue 31): python-control mateqn_test.py's "
+        "test_dare/test_dare_g/test_dare_g2 and random indefinite weights. Equation: E^T P E = Q + A^T P A - "
+        "(A^T P B + N)(R + B^T P B)^-1 (B^T P A + N^T). P_scipy = scipy.linalg.solve_discrete_are(A, B, Q, R, "
+        "e=E, s=N) where SciPy returns a stabilizing solution with relative residual < 1e-10 (else null and "
+        "scipy_failure says why); K = -(R + B^T P B)^-1 (B^T P A + N^T) (u = K x). closed_loop_eigenvalues: "
+        "the finite eigenvalues inside the unit circle of SciPy's extended pencil (scipy.linalg.eig(H, J)), "
+        "which are those of the closed loop when a stabilizing solution exists; expect = infeasible when the "
+        "pencil has an eigenvalue within 1e-9 of the unit circle (then no stabilizing solution exists).",
+        SEED + 7)
+    write_json(os.path.join(outdir, "dare_indefinite.json"), {"generator": gen, "cases": cases})
+    return cases
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
-    ap.add_argument("--only", choices=["random_plants", "darex", "limits"],
-                    help="write only this fixture (random_plants.json, darex.json or limits.json)")
+    ap.add_argument("--only", choices=["random_plants", "darex", "limits", "dare_indefinite"],
+                    help="write only this fixture (random_plants.json, darex.json, limits.json or "
+                         "dare_indefinite.json)")
     args = ap.parse_args()
     outdir = os.path.normpath(args.outdir)
     os.makedirs(outdir, exist_ok=True)
@@ -908,6 +1029,11 @@ def main():
                   f"abs={c.get('abs_residual_scipy', float('nan')):.1e}/{c.get('scipy_test_tolerance', float('nan')):.1e} "
                   f"dP_newton={c['p_rel_change_under_newton']:.1e} res_newton={c['residual_after_newton']:.1e}")
         return 0
+    if args.only == "dare_indefinite":
+        for c in make_dare_indefinite(outdir, np.random.default_rng(SEED + 7)):
+            print(f"  {c['name']:<30} expect={c['expect']:<10} dist={c['pencil_min_distance_to_circle']:.1e} "
+                  f"minJ={c['joint_min_eig']:.2f} scipy={'ok' if c.get('P_scipy') else c.get('scipy_failure', '-')}")
+        return 0
     if args.only == "limits":
         for c in make_limits(outdir):
             print(f"  {c['name']:<26} min lambda in [{c['lambda_lo']:.6f}, {c['lambda_hi']:.6f}] "
@@ -921,6 +1047,7 @@ def main():
     c2d = make_c2d(outdir, np.random.default_rng(SEED + 4))
     make_darex(outdir, np.random.default_rng(SEED + 5))
     make_limits(outdir)
+    make_dare_indefinite(outdir, np.random.default_rng(SEED + 7))
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))

@@ -159,6 +159,9 @@ pub struct DareOptions {
     pub max_newton: usize,
     /// Cap on Newton–Hewer steps of the robust path (default 100).
     pub max_newton_robust: usize,
+    /// Cap on divide-and-conquer steps of the pencil path ([`Method::Pencil`], the last
+    /// resort; default 80; 0 leaves it out unless asked for).
+    pub max_pencil_steps: usize,
 }
 
 impl Default for DareOptions {
@@ -169,6 +172,7 @@ impl Default for DareOptions {
             max_plain_steps: 1_000_000,
             max_newton: 5,
             max_newton_robust: 100,
+            max_pencil_steps: 80,
         }
     }
 }
@@ -398,11 +402,19 @@ pub fn dare(
     // The last resort (and the method asked for with `Method::Pencil`): the pencil's
     // deflating subspace, which needs no definiteness at all.
     let solved = match solved {
-        Some(Err(Error::Numerical(m))) => via_pencil(&pr, &hat, &t, opts, Some(m), psd),
+        Some(Err(Error::Numerical(m))) if opts.max_pencil_steps > 0 => via_pencil(&pr, &hat, &t, opts, Some(m), psd),
         None => via_pencil(&pr, &hat, &t, opts, fallback, psd),
         Some(done) => done,
     }
     .map(|s| DareSolution { requested: method, ..s });
+    // The pencil's own certificate (a singular V₁) comes after the more specific ones.
+    let solved = match solved {
+        Err(Error::Infeasible(m)) if !structure.circle_checked => match unit_circle_evidence(&pr, &hat, &[]) {
+            Err(e @ Error::Infeasible(_)) => Err(e),
+            _ => Err(Error::Infeasible(m)),
+        },
+        other => other,
+    };
     judged(&pr, &hat, &structure, near_circle(opts.tol), solved)
 }
 
@@ -501,7 +513,7 @@ fn via_pencil(
         Error::Numerical(m) => Error::Numerical(why(m)),
         e => e,
     };
-    let res = pencil::solve(hat).map_err(numerical)?;
+    let res = pencil::solve(hat, opts.max_pencil_steps.max(1)).map_err(numerical)?;
     let before_h = hat.residual(&res.p)?;
     let before = pr.residual(&unscale(&res.p, t))?;
     let (ph, steps_h, _) = newton::polish(hat, res.p, before_h, opts).map_err(numerical)?;
@@ -1067,12 +1079,23 @@ mod tests {
         let opts = DareOptions {
             max_passes: 2,
             max_newton: 0,
+            max_pencil_steps: 0,
             ..DareOptions::default()
         };
         let err = dare(&a, &b, &weights(0.001, 100.0), Method::Doubling, &opts).unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, Error::Numerical(_)), "{msg}");
         assert!(msg.contains("2 doubling passes") && msg.contains("residual"), "{msg}");
+        // With the pencil path (the default) the starved iterations are rescued, and the
+        // result says why.
+        let opts = DareOptions {
+            max_pencil_steps: 80,
+            ..opts
+        };
+        let sol = dare(&a, &b, &weights(0.001, 100.0), Method::Doubling, &opts).unwrap();
+        assert_eq!(sol.method, Method::Pencil);
+        assert!(sol.fallback.as_deref().unwrap().contains("2 doubling passes"), "{:?}", sol.fallback);
+        assert!(residual_explicit(&a, &b, &weights(0.001, 100.0), &sol.p) <= 1e-12);
     }
 
     fn usage_err(a: &DMatrix<f64>, b: &DMatrix<f64>, q: DMatrix<f64>, r: DMatrix<f64>) -> String {
@@ -1202,6 +1225,7 @@ mod tests {
         let opts = DareOptions {
             max_newton_robust: 1,
             max_newton: 0,
+            max_pencil_steps: 0,
             ..DareOptions::default()
         };
         // R = 0: the unit-circle condition is not decided before solving, so the failure is
@@ -1256,12 +1280,36 @@ mod tests {
         }
     }
 
+    /// The pencil path alone reaches the iterations' solutions: the paper's weights, R = 0,
+    /// the unobserved unstable mode, and an indefinite Q (mateqn_test.py's first test_dare).
+    #[test]
+    fn pencil_agrees_with_doubling_and_solves_indefinite_weights() {
+        let (a, b) = paper_plant();
+        let opts = DareOptions::default();
+        for w in [weights(1.0, 1.0), weights(5000.0, 0.001), weights(1.0, 0.0)] {
+            let d = dare(&a, &b, &w, Method::Doubling, &opts).unwrap();
+            let p = dare(&a, &b, &w, Method::Pencil, &opts).unwrap();
+            assert_eq!(p.method, Method::Pencil);
+            assert!(rel(&p.p, &d.p) <= 1e-9, "{:e}", rel(&p.p, &d.p));
+        }
+        let a = DMatrix::from_row_slice(2, 2, &[-0.6, 0.0, -0.1, -0.4]);
+        let b = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 0.0, 1.0]);
+        let w = LqrWeights::new(DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 0.0]), DMatrix::identity(2, 2));
+        assert!(check_joint_psd("w", &w).is_err());
+        for method in [Method::Doubling, Method::Newton, Method::Pencil] {
+            let sol = dare(&a, &b, &w, method, &opts).unwrap();
+            assert!(residual_explicit(&a, &b, &w, &sol.p) <= 1e-14, "{method}");
+            assert!(sol.closed_loop_radius < 1.0);
+        }
+    }
+
     #[test]
     fn method_parses_and_defaults_to_doubling() {
         assert_eq!(Method::default(), Method::Doubling);
         assert_eq!("plain".parse::<Method>().unwrap(), Method::Plain);
         assert_eq!(" Doubling ".parse::<Method>().unwrap(), Method::Doubling);
         assert_eq!("newton".parse::<Method>().unwrap(), Method::Newton);
+        assert_eq!("pencil".parse::<Method>().unwrap(), Method::Pencil);
         assert!("qz".parse::<Method>().is_err());
     }
 }

@@ -33,9 +33,6 @@ use crate::error::{Error, Result};
 use crate::linalg;
 use nalgebra::DMatrix;
 
-/// Cap on divide-and-conquer steps (an eigenvalue at 1 − 10⁻¹⁰ needs about 40).
-const MAX_STEPS: usize = 80;
-
 /// Relative σ_min(V₁) at or below which V₁ counts as singular (then no stabilizing solution
 /// exists, if the subspace is separated).
 pub(super) const SINGULAR_V1: f64 = 1e-14;
@@ -55,7 +52,8 @@ pub(super) struct PencilResult {
 /// The stabilizing solution from the pencil's inside deflating subspace, or why not:
 /// [`Error::Infeasible`] when the subspace is separated (its n singular values of Aₖ are
 /// negligible next to the others) and V₁ is singular, [`Error::Numerical`] otherwise.
-pub(super) fn solve(pr: &Problem) -> Result<PencilResult> {
+/// At most `max_steps` divide-and-conquer steps (an eigenvalue at 1 − 10⁻¹⁰ needs about 40).
+pub(super) fn solve(pr: &Problem, max_steps: usize) -> Result<PencilResult> {
     let (n, m) = (pr.a.nrows(), pr.b.ncols());
     let nn = 2 * n + m;
     let mut h = DMatrix::<f64>::zeros(nn, nn);
@@ -100,7 +98,7 @@ pub(super) fn solve(pr: &Problem) -> Result<PencilResult> {
     let (mut ak, mut bk) = (h, j);
     let mut r_prev: Option<DMatrix<f64>> = None;
     let mut steps = 0;
-    while steps < MAX_STEPS {
+    while steps < max_steps {
         let mut stacked = DMatrix::<f64>::zeros(2 * nn, nn);
         stacked.view_mut((0, 0), (nn, nn)).copy_from(&bk);
         stacked.view_mut((nn, 0), (nn, nn)).copy_from(&(-&ak));
