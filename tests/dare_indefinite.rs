@@ -110,7 +110,11 @@ fn solvable_cases_match_scipy_for_every_method() {
             let res = generalized_residual(c, &sol.p);
             assert!(res <= 1e-11, "{name} ({method}): residual {res:e}");
             let target = c["residual_scipy"].as_f64().map_or(1e-12, |r| (10.0 * r).max(1e-12));
-            assert!(sol.residual <= target, "{name} ({method}): reported residual {:e} > {target:e}", sol.residual);
+            assert!(
+                sol.residual <= target,
+                "{name} ({method}): reported residual {:e} > {target:e}",
+                sol.residual
+            );
             assert!(sol.closed_loop_radius < 1.0, "{name} ({method})");
             assert!(
                 same_spectrum(&sol.eigenvalues, &want, 1e-9),
@@ -139,7 +143,10 @@ fn infeasible_cases_are_exit_5_for_every_method() {
             match solve(c, method) {
                 Err(e @ Error::Infeasible(_)) => {
                     assert_eq!(e.exit_code(), 5);
-                    assert!(e.to_string().contains("no stabilizing DARE solution exists"), "{name}: {e}");
+                    assert!(
+                        e.to_string().contains("no stabilizing DARE solution exists"),
+                        "{name}: {e}"
+                    );
                 }
                 other => panic!("{name} ({method}): expected infeasible, got {other:?}"),
             }
@@ -156,7 +163,11 @@ fn generalized_e_is_the_scaled_standard_problem() {
     let opts = DareOptions::default();
     let gen = dare_generalized(&a, &b, Some(&e), &w, Method::Doubling, &opts).unwrap();
     let std = dare_generalized(&(&a / 3.0), &(&b / 3.0), None, &w, Method::Doubling, &opts).unwrap();
-    assert!(rel(&(gen.p.clone() * 9.0), &std.p) <= 1e-13, "{:e}", rel(&(gen.p * 9.0), &std.p));
+    assert!(
+        rel(&(gen.p.clone() * 9.0), &std.p) <= 1e-13,
+        "{:e}",
+        rel(&(gen.p * 9.0), &std.p)
+    );
     assert!(rel(&gen.k, &std.k) <= 1e-13);
 }
 

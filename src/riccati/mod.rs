@@ -460,7 +460,7 @@ pub fn dare_generalized(
     }
     let sv = linalg::singular_values(e)?;
     let rel = sv.last().copied().unwrap_or(0.0) / sv.first().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
-    if !(rel > linalg::EPS) {
+    if rel.is_nan() || rel <= linalg::EPS {
         return Err(Error::Usage(format!(
             "dare: E is singular (relative σ_min = {rel:.1e}); the generalized DARE needs a nonsingular E"
         )));
@@ -528,7 +528,8 @@ fn via_pencil(
             steps_h + steps
         ))));
     }
-    let mut sol = finish(pr, p, Method::Pencil, res.steps, steps_h + steps, residual, before, psd).map_err(numerical)?;
+    let mut sol =
+        finish(pr, p, Method::Pencil, res.steps, steps_h + steps, residual, before, psd).map_err(numerical)?;
     sol.fallback = fallback;
     Ok(sol)
 }
@@ -1094,7 +1095,11 @@ mod tests {
         };
         let sol = dare(&a, &b, &weights(0.001, 100.0), Method::Doubling, &opts).unwrap();
         assert_eq!(sol.method, Method::Pencil);
-        assert!(sol.fallback.as_deref().unwrap().contains("2 doubling passes"), "{:?}", sol.fallback);
+        assert!(
+            sol.fallback.as_deref().unwrap().contains("2 doubling passes"),
+            "{:?}",
+            sol.fallback
+        );
         assert!(residual_explicit(&a, &b, &weights(0.001, 100.0), &sol.p) <= 1e-12);
     }
 
@@ -1294,7 +1299,10 @@ mod tests {
         }
         let a = DMatrix::from_row_slice(2, 2, &[-0.6, 0.0, -0.1, -0.4]);
         let b = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 0.0, 1.0]);
-        let w = LqrWeights::new(DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 0.0]), DMatrix::identity(2, 2));
+        let w = LqrWeights::new(
+            DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 0.0]),
+            DMatrix::identity(2, 2),
+        );
         assert!(check_joint_psd("w", &w).is_err());
         for method in [Method::Doubling, Method::Newton, Method::Pencil] {
             let sol = dare(&a, &b, &w, method, &opts).unwrap();

@@ -78,18 +78,18 @@ pub(super) fn solve(pr: &Problem, max_steps: usize) -> Result<PencilResult> {
             .map(|i| h[(i, c)].abs().max(j[(i, c)].abs()))
             .fold(0.0, f64::max)
     });
-    for c in 0..nn {
-        h.column_mut(c).scale_mut(cols[c]);
-        j.column_mut(c).scale_mut(cols[c]);
+    for (c, &scale) in cols.iter().enumerate() {
+        h.column_mut(c).scale_mut(scale);
+        j.column_mut(c).scale_mut(scale);
     }
     let rows = pow2_scales(nn, |r| {
         (0..nn)
             .map(|k| h[(r, k)].abs().max(j[(r, k)].abs()))
             .fold(0.0, f64::max)
     });
-    for r in 0..nn {
-        h.row_mut(r).scale_mut(rows[r]);
-        j.row_mut(r).scale_mut(rows[r]);
+    for (r, &scale) in rows.iter().enumerate() {
+        h.row_mut(r).scale_mut(scale);
+        j.row_mut(r).scale_mut(scale);
     }
     if !(linalg::all_finite(&h) && linalg::all_finite(&j)) {
         return Err(Error::Numerical("DARE (pencil): non-finite pencil".into()));
@@ -140,7 +140,8 @@ pub(super) fn solve(pr: &Problem, max_steps: usize) -> Result<PencilResult> {
     let big = sv(nn - n - 1);
     let small = sv(nn - n);
     let separation = small / big.max(f64::MIN_POSITIVE);
-    if !(separation <= 1e-8) {
+    // NaN (a non-finite SVD) fails too.
+    if separation.is_nan() || separation > 1e-8 {
         return Err(Error::Numerical(format!(
             "DARE (pencil): the inside deflating subspace did not separate after {steps} steps (σ ratio {separation:.1e}): an eigenvalue of the pencil is on or near the unit circle"
         )));

@@ -364,6 +364,11 @@ pub fn unpack_with<'py>(
 /// A required argument from [`unpack`].
 pub fn required<'a, 'py>(func: &str, name: &str, v: &'a Option<Bound<'py, PyAny>>) -> PyResult<&'a Bound<'py, PyAny>> {
     v.as_ref().ok_or_else(|| {
-        Python::attach(|py| argument(py, format!("{func}() missing required argument: '{name}' (not enough input arguments)")))
+        Python::attach(|py| {
+            argument(
+                py,
+                format!("{func}() missing required argument: '{name}' (not enough input arguments)"),
+            )
+        })
     })
 }

@@ -813,9 +813,15 @@ fn dare_method(py: Python<'_>, method: Option<Bound<'_, PyAny>>) -> PyResult<cor
     let Some(obj) = method.filter(|m| !m.is_none()) else {
         return Ok(core::DareMethod::default());
     };
-    let name: String = obj
-        .extract()
-        .map_err(|_| errors::argument(py, format!("Unknown method {}: expected {NAMES}", obj.repr().map(|r| r.to_string()).unwrap_or_default())))?;
+    let name: String = obj.extract().map_err(|_| {
+        errors::argument(
+            py,
+            format!(
+                "Unknown method {}: expected {NAMES}",
+                obj.repr().map(|r| r.to_string()).unwrap_or_default()
+            ),
+        )
+    })?;
     core::dare_method(&name).ok_or_else(|| {
         let note = match name.as_str() {
             "scipy" | "slycot" => " (python-control's solvers; ngdctl solves the DARE itself)",
