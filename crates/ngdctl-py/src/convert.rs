@@ -316,17 +316,23 @@ pub fn unpack_with<'py>(
         false => matrix(name, obj),
     };
     let py = args.py();
-    let first = args
-        .get_item(0)
-        .map_err(|_| argument(py, format!("{func}() missing required argument: 'A' (or a StateSpace)")))?;
+    let first = args.get_item(0).map_err(|_| {
+        argument(
+            py,
+            format!("{func}() missing required argument: 'A' (or a StateSpace; not enough input arguments)"),
+        )
+    })?;
     let (sys, skip) = if is_system(&first)? {
         (system(&first)?, 1)
     } else if is_other_system(&first)? {
         return Err(not_state_space(&first));
     } else {
-        let b = args
-            .get_item(1)
-            .map_err(|_| argument(py, format!("{func}() missing required argument: 'B'")))?;
+        let b = args.get_item(1).map_err(|_| {
+            argument(
+                py,
+                format!("{func}() missing required argument: 'B' (not enough input arguments)"),
+            )
+        })?;
         (
             System {
                 a: array("A", &first)?,

@@ -97,6 +97,7 @@ def test_dimension_and_argument_errors():
         (lambda: ngdctl.dare(A, B, np.eye(2), 1.0, None, np.eye(3)), ngdctl.DimensionError, "E matrix"),
         (lambda: ngdctl.dlqr(np.ones((2, 2, 2)), B, np.eye(2), 1.0), ngdctl.DimensionError, "got shape"),
         (lambda: ngdctl.dlqr(A, B), ngdctl.ArgumentError, "not enough input arguments"),
+        (lambda: ngdctl.dlqr(A), ngdctl.ArgumentError, "not enough input arguments"),
         (lambda: ngdctl.dlqr(A, B, [[1.0, 2.0], [0.0, 1.0]], 1.0), ngdctl.ArgumentError, "Q is not symmetric"),
         (lambda: ngdctl.dlqr(A, B, np.eye(2), 1.0, method="slycot"), ngdctl.ArgumentError, "Unknown method"),
         (lambda: ngdctl.dlqr(A, B, np.eye(2), 1.0, method=3), ngdctl.ArgumentError, "Unknown method"),
