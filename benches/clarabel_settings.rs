@@ -34,7 +34,7 @@ struct Variant {
     chordal: bool,
 }
 
-const VARIANTS: [Variant; 7] = [
+const VARIANTS: [Variant; 6] = [
     Variant {
         name: "baseline (faer, threads 0, refinement on)",
         threads: 0,
