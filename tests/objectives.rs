@@ -41,7 +41,9 @@ fn cost_design_on_the_bundled_plant_bounds_its_true_cost() {
         .and_then(|a| a.cost.clone())
         .expect("a cost design reports its cost");
     assert!(close(c.bound, 5.35595) < 2e-6, "bound {}", c.bound);
-    assert!(close(c.true_cost, 0.979855) < 2e-6, "true cost {}", c.true_cost);
+    // The true cost is a function of K, which the solver fixes to ~1e-5 (it moves by 3.9e-6
+    // with the OpenBLAS backend); the bound is the optimum's value, fixed to ~1e-7.
+    assert!(close(c.true_cost, 0.979855) < 2e-5, "true cost {}", c.true_cost);
     assert!(close(c.lqr_optimum, 0.805453) < 2e-6, "LQR {}", c.lqr_optimum);
     assert!(close(c.price, 1.2165) < 1e-4, "price {}", c.price);
     // Independently: Σ∞ from the Lyapunov equation, Y − Σ∞ ⪰ 0, the bound and true cost.
