@@ -11,7 +11,7 @@ pub mod sdp;
 pub mod theorem1;
 
 pub use sdp::{Iteration, Settings, Status};
-pub use theorem1::{Formulation, Limits, Point, Problem};
+pub use theorem1::{Formulation, Limits, Objective, Point, Problem};
 
 /// The result of [`solve`].
 #[derive(Debug, Clone)]
@@ -30,6 +30,10 @@ pub struct Solution {
     pub dual_residual: f64,
     /// Absolute duality gap of the scaled program.
     pub gap: f64,
+    /// The objective at the returned point, in the plant's units: J = tr(QY) + 2 tr(NF) +
+    /// tr(RX) of [`Objective::Cost`] (X the program's own, X ⪰ F Y⁻¹ Fᵀ), γ of
+    /// [`Objective::Effort`]; None for [`Objective::Feasible`] or without a point.
+    pub objective_value: Option<f64>,
     /// Why the problem or settings were rejected, or what failed numerically.
     pub message: Option<String>,
     /// Wall time of setup (null-space basis, data scaling), seconds.
@@ -38,7 +42,8 @@ pub struct Solution {
     pub solve_time: f64,
 }
 
-/// Solves Theorem 1 for `problem` (zero objective: a feasibility problem, as in the paper).
+/// Solves Theorem 1 for `problem`: a feasibility problem as in the paper, or the optimum of
+/// the program of `problem.objective` (see [`Objective`]).
 pub fn solve(problem: &Problem, settings: &Settings) -> Solution {
     solve_with_progress(problem, settings, &mut |_| {})
 }
@@ -52,6 +57,7 @@ pub fn solve_with_progress(problem: &Problem, settings: &Settings, progress: &mu
         primal_residual: f64::NAN,
         dual_residual: f64::NAN,
         gap: f64::NAN,
+        objective_value: None,
         message: Some(msg),
         setup_time: 0.0,
         solve_time: 0.0,
@@ -84,6 +90,7 @@ fn solve_inner(problem: &Problem, settings: &Settings, progress: &mut dyn FnMut(
     Solution {
         status: sol.status,
         point: has_point.then(|| lifted.point(&sol.x)),
+        objective_value: lifted.objective_value(&sol.x).filter(|_| has_point),
         iterations: sol.iterations,
         primal_residual: sol.primal_residual,
         dual_residual: sol.dual_residual,

@@ -150,6 +150,10 @@ pub struct Settings {
     pub step_fraction: f64,
     /// Static regularisation of the Schur complement, relative to its largest diagonal entry.
     pub static_reg: f64,
+    /// Relative duality gap |cᵀx̄ + ⟨C, z̄⟩| / max(|cᵀx̄|, |⟨C, z̄⟩|) for Solved when the program
+    /// has an objective (c ≠ 0), in place of eps_abs / eps_rel (1e-8; see README.md,
+    /// "Objectives"). AlmostSolved keeps the reduced tolerances.
+    pub eps_rel_objective: f64,
 }
 
 impl Default for Settings {
@@ -166,6 +170,7 @@ impl Default for Settings {
             eps_feas_reduced: 1e-4,
             step_fraction: 0.99,
             static_reg: 1e-13,
+            eps_rel_objective: 1e-8,
         }
     }
 }
@@ -182,6 +187,7 @@ impl Settings {
             ("eps_abs_reduced", self.eps_abs_reduced),
             ("eps_rel_reduced", self.eps_rel_reduced),
             ("eps_feas_reduced", self.eps_feas_reduced),
+            ("eps_rel_objective", self.eps_rel_objective),
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -410,6 +416,11 @@ impl Sdp {
     }
     pub fn n_vars(&self) -> usize {
         self.n_lift() + self.n_extra
+    }
+    /// Whether c ≠ 0 (an optimisation, not a feasibility problem): then [`Settings::eps_rel_objective`]
+    /// decides Solved, and the search direction's Δs comes from the primal equation.
+    pub fn has_objective(&self) -> bool {
+        self.c.iter().any(|&v| v != 0.0)
     }
 
     /// Shapes, finiteness and index ranges.
@@ -816,6 +827,7 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
     let mut step = 0.0;
     let mut small_steps = 0;
     let mut best_cert: Option<Certificate> = None;
+    let objective = sdp.has_objective();
     for iter in 0..=settings.max_iter {
         let res = residuals(sdp, &st, c_norm, h_norm);
         let mu = (st
@@ -859,7 +871,14 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         let converged = |feas: f64, abs: f64, rel: f64| {
             res.pres <= feas && res.dres <= feas && (res.gap <= abs || gap_rel <= rel) && point_feasible(sdp, &st, feas)
         };
-        if converged(settings.eps_feas, settings.eps_abs, settings.eps_rel) {
+        // With an objective, Solved asks a gap relative to the objective itself (no absolute
+        // branch, no floor of one: a small optimum must be as accurate as a large one).
+        let gap_obj = res.gap / (res.cx.abs().max(res.cz.abs()) / st.tau);
+        let solved = match objective {
+            false => converged(settings.eps_feas, settings.eps_abs, settings.eps_rel),
+            true => converged(settings.eps_feas, 0.0, f64::INFINITY) && gap_obj <= settings.eps_rel_objective,
+        };
+        if solved {
             return finish(Status::Solved, &st);
         }
         let almost = || {
@@ -1015,6 +1034,36 @@ fn start(sdp: &Sdp, settings: &Settings) -> Option<State> {
     })
 }
 
+/// A solution x of the Schur system and its Δz = sign·V 𝒜(x) V + (a constant), corrected so
+/// that the Δz actually computed satisfies 𝒜*Δz = target: δ = H⁻¹ sign (target − 𝒜*Δz),
+/// x += δ, 𝒜x += 𝒜δ, Δz += sign·V 𝒜δ V. Forming Δz = V(· − 𝒜x)V cancels in the directions
+/// where V is large (near the optimum of a program with an objective), and the dual residual
+/// then grew by ×7 per iteration on the bundled plant's cost; the correction is formed
+/// without that cancellation (δ is small). Two rounds.
+fn correct_dual(
+    sdp: &Sdp,
+    llt: &faer::linalg::solvers::Llt<f64>,
+    sc: &[Scaling],
+    sign: f64,
+    target: &[f64],
+    (x, ax, dz): (&mut Vec<f64>, &mut Vec<Mat<f64>>, &mut Vec<Mat<f64>>),
+) {
+    for _ in 0..2 {
+        let r: Vec<f64> = target
+            .iter()
+            .zip(sdp.adjoint(dz))
+            .map(|(t, a)| sign * (t - a))
+            .collect();
+        let delta = solve_vec(llt, &r);
+        let ad = sdp.apply(&delta);
+        x.iter_mut().zip(&delta).for_each(|(x, d)| *x += d);
+        for ((w, (a, d)), z) in sc.iter().zip(ax.iter_mut().zip(&ad)).zip(dz.iter_mut()) {
+            *a += d;
+            *z += congruence(w.v.as_ref(), d.as_ref()) * sign;
+        }
+    }
+}
+
 /// One Mehrotra predictor–corrector iteration; returns the step length taken.
 fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: f64) -> Option<f64> {
     let sc: Vec<Scaling> =
@@ -1035,6 +1084,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
     for (r, c) in rhs_v.iter_mut().zip(&sdp.c) {
         *r += c;
     }
+    let objective = sdp.has_objective();
     let v = solve_vec(&llt, &rhs_v);
     let av = sdp.apply(&v);
     let dz_v: Vec<Mat<f64>> = sdp
@@ -1044,6 +1094,10 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         .zip(&av)
         .map(|((b, w), a)| congruence(w.v.as_ref(), (a - &b.constant).as_ref()))
         .collect();
+    let (mut v, mut av, mut dz_v) = (v, av, dz_v);
+    if objective {
+        correct_dual(sdp, &llt, &sc, 1.0, &sdp.c, (&mut v, &mut av, &mut dz_v));
+    }
     let c_dzv: f64 = sdp
         .blocks
         .iter()
@@ -1073,15 +1127,19 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         for (r, rx) in rhs.iter_mut().zip(&res.rx) {
             *r -= eta * rx;
         }
-        let u = solve_vec(&llt, &rhs);
-        let au = sdp.apply(&u);
-        let dz_u: Vec<Mat<f64>> = sc
+        let mut u = solve_vec(&llt, &rhs);
+        let mut au = sdp.apply(&u);
+        let mut dz_u: Vec<Mat<f64>> = sc
             .iter()
             .zip(&q)
             .zip(&res.rz)
             .zip(&au)
             .map(|(((w, q), rz), a)| congruence(w.v.as_ref(), (rz * eta + q - a).as_ref()))
             .collect();
+        if objective {
+            let target: Vec<f64> = res.rx.iter().map(|r| eta * r).collect();
+            correct_dual(sdp, &llt, &sc, -1.0, &target, (&mut u, &mut au, &mut dz_u));
+        }
         let c_dzu: f64 = sdp
             .blocks
             .iter()
@@ -1091,12 +1149,24 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         let d_tau = (-eta * res.rtau - dot(&sdp.c, &u) - c_dzu - dtau / st.tau) / denom;
         let x: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a - d_tau * b).collect();
         let z: Vec<Mat<f64>> = dz_u.iter().zip(&dz_v).map(|(a, b)| a + b * d_tau).collect();
-        let s: Vec<Mat<f64>> = sc
-            .iter()
-            .zip(&q)
-            .zip(&z)
-            .map(|((w, q), dz)| q - congruence(w.g.as_ref(), dz.as_ref()))
-            .collect();
+        // Δs = 𝒜Δx + CΔτ − η r_z, the primal equation, for a program with an objective: its
+        // solution lies on the boundary, where V is ill-conditioned and Q − G Δz G (the same
+        // Δs in exact arithmetic) loses the primal residual (it grew from 1e-9 to 0.2 on the
+        // bundled plant's cost). Feasibility problems keep the complementarity form.
+        let s: Vec<Mat<f64>> = if objective {
+            sdp.blocks
+                .iter()
+                .zip(au.iter().zip(&av))
+                .zip(&res.rz)
+                .map(|((b, (au, av)), rz)| sym((au - av * d_tau + &b.constant * d_tau - rz * eta).as_ref()))
+                .collect()
+        } else {
+            sc.iter()
+                .zip(&q)
+                .zip(&z)
+                .map(|((w, q), dz)| q - congruence(w.g.as_ref(), dz.as_ref()))
+                .collect()
+        };
         let d_kappa = (dtau - st.kappa * d_tau) / st.tau;
         Dir {
             x,

@@ -179,6 +179,8 @@ enum LimitKind {
     Bordered { row: usize, coef: f64 },
     /// u ↦ −c·Y_jj, 1×1.
     Diagonal { j: usize, coef: f64 },
+    /// u ↦ [[0, F], [Fᵀ, Y]], (m+n)×(m+n) (the cost's (X) block, X in sparse terms).
+    Gain,
 }
 
 impl LinearMap for LimitMap {
@@ -186,6 +188,7 @@ impl LinearMap for LimitMap {
         match self.kind {
             LimitKind::Bordered { .. } => self.n + 1,
             LimitKind::Diagonal { .. } => 1,
+            LimitKind::Gain => self.n + self.m,
         }
     }
     fn len_in(&self) -> usize {
@@ -202,6 +205,13 @@ impl LinearMap for LimitMap {
                 (i, j) => r * u[tri_index(i - 1, j - 1)],
             }),
             LimitKind::Diagonal { j, coef } => Mat::from_fn(1, 1, |_, _| -coef * u[tri_index(j, j)]),
+            LimitKind::Gain => Mat::from_fn(m + n, m + n, |i, j| match (i < m, j < m) {
+                (true, true) => 0.0,
+                (true, false) => u[tri + (j - m) * m + i],
+                (false, true) => u[tri + (i - m) * m + j],
+                (false, false) if i == j => u[tri_index(i - m, i - m)],
+                (false, false) => r * u[tri_index(i - m, j - m)],
+            }),
         }
     }
     fn adjoint_add(&self, t: faer::MatRef<'_, f64>, out: &mut [f64]) {
@@ -222,6 +232,19 @@ impl LinearMap for LimitMap {
                 }
             }
             LimitKind::Diagonal { j, coef } => out[tri_index(j, j)] -= coef * t[(0, 0)],
+            LimitKind::Gain => {
+                for b in 0..n {
+                    for a in 0..=b {
+                        out[tri_index(a, b)] += match a == b {
+                            true => t[(m + a, m + a)],
+                            false => r * (t[(m + a, m + b)] + t[(m + b, m + a)]),
+                        };
+                    }
+                    for i in 0..m {
+                        out[tri + b * m + i] += t[(i, m + b)] + t[(m + b, i)];
+                    }
+                }
+            }
         }
     }
 }
@@ -230,8 +253,9 @@ impl LinearMap for LimitMap {
 /// Y = w·DŶD, F = w·SF̂D; [`Units`]): x0ᵀY⁻¹x0 ≤ 1 ⇔ ξᵀŶ⁻¹ξ ≤ 1 with ξ = D⁻¹x0/√w;
 /// f_iY⁻¹f_iᵀ ≤ ū_i² ⇔ f̂_iŶ⁻¹f̂_iᵀ ≤ (ū_i/(S_ii√w))²; Y_jj ≤ x̄_j² ⇔ Ŷ_jj ≤ (x̄_j/(d_j√w))².
 /// Each with a unit corner: [[1, ξᵀ], [ξ, Ŷ]], [[1, f̂_i/û_i], [f̂_iᵀ/û_i, Ŷ]], 1 − Ŷ_jj/x̂_j².
-fn limit_blocks(lim: &Limits, units: &Units, n: usize, m: usize) -> Vec<Block> {
-    if !lim.is_active() {
+/// The x0 blocks come with any finite limit, or always with `always_x0` (the effort).
+fn limit_blocks(lim: &Limits, units: &Units, n: usize, m: usize, always_x0: bool) -> Vec<Block> {
+    if !lim.is_active() && !always_x0 {
         return vec![];
     }
     let rw = units.w.sqrt();
@@ -294,6 +318,77 @@ pub struct Problem {
     pub formulation: Formulation,
     /// Input and state limits and the initial states they hold from (none by default).
     pub limits: Limits,
+    /// What the design minimises ([`Objective::Feasible`] by default: Theorem 1 as printed).
+    /// [`Objective::Cost`] and [`Objective::Effort`] always pose the reduced program
+    /// (M absent, [`Point::m`] = None, the caller completes M), whatever `formulation` says.
+    pub objective: Objective,
+}
+
+/// The design objective: a design is the optimum of the stated SDP (ngdctl's objectives
+/// spec). Every program has the variables Y ∈ 𝕊ⁿ, F ∈ ℝ^{m×n} (K = F Y⁻¹), Z = AY + BF
+/// symmetric, Σ = (Y − Z)/(2α), and the constraints T(α, λ): (L1) [[λY, Z], [Z, Y]] ⪰ 0,
+/// (LW) Σ − (1 + δ)W ⪰ 0 with δ = [`REDUCED_LIMIT_MARGIN`], plus the limit blocks of
+/// [`Limits`] when a limit is finite. Values are in the plant's units.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Objective {
+    /// Theorem 1 as printed, zero objective (a feasibility problem) in the chosen
+    /// [`Formulation`]; [`crate::Solution::objective_value`] is None.
+    #[default]
+    Feasible,
+    /// Minimise J = tr(QY) + 2 tr(NF) + tr(RX) over T(α, λ), the limits, (C)
+    /// [[Y − W, Z], [Z, Y]] ⪰ 0 (Y ⪰ A_cl Y A_clᵀ + W, hence Y ⪰ Σ∞) and (X)
+    /// [[X, F], [Fᵀ, Y]] ⪰ 0 (X ⪰ K Y Kᵀ), X ∈ 𝕊ᵐ: J bounds the stationary cost
+    /// E[xᵀQx + 2xᵀNu + uᵀRu] of u = Kx. Q (n×n) and R (m×m) symmetric, N n×m; the caller
+    /// checks [[Q, N], [Nᵀ, R]] ⪰ 0.
+    Cost {
+        q: DMatrix<f64>,
+        r: DMatrix<f64>,
+        n: DMatrix<f64>,
+    },
+    /// Minimise γ over T(α, λ), (X0) [[1, x0ᵀ], [x0, Y]] ⪰ 0 for every x0 point (always,
+    /// limits or not), the limits, and (G) [[γ, f_i/s_i], [f_iᵀ/s_i, Y]] ⪰ 0 per input i
+    /// (f_i Y⁻¹ f_iᵀ ≤ γ s_i², s_i = ū_i where finite, else 1): from the x0 set,
+    /// |u_i[k]| ≤ s_i √γ for all k ≥ 0 (noise-free). Needs at least one x0 point.
+    Effort,
+}
+
+impl Objective {
+    /// Whether the program has an objective (then it is posed in the reduced form).
+    pub fn is_optimisation(&self) -> bool {
+        !matches!(self, Objective::Feasible)
+    }
+
+    /// Shapes, finiteness, Q and R symmetric; Effort needs an x0 point.
+    fn validate(&self, n: usize, m: usize, limits: &Limits) -> Result<(), String> {
+        match self {
+            Objective::Feasible => Ok(()),
+            Objective::Effort if limits.x0.is_empty() => {
+                Err("x0: the effort objective needs at least one initial state".into())
+            }
+            Objective::Effort => Ok(()),
+            Objective::Cost { q, r, n: cross } => {
+                for (name, mat, shape) in [("Q", q, (n, n)), ("R", r, (m, m)), ("N", cross, (n, m))] {
+                    if mat.shape() != shape {
+                        let (a, b) = shape;
+                        return Err(format!(
+                            "cost {name}: must be {a}x{b}, got {}x{}",
+                            mat.nrows(),
+                            mat.ncols()
+                        ));
+                    }
+                    if mat.iter().any(|v| !v.is_finite()) {
+                        return Err(format!("cost {name}: every entry must be finite"));
+                    }
+                }
+                for (name, mat) in [("Q", q), ("R", r)] {
+                    if (mat - mat.transpose()).amax() > 1e-12 * mat.amax() {
+                        return Err(format!("cost {name}: must be symmetric"));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 /// Actuator and state limits in the plant's units, and the initial states x0 they are
@@ -309,7 +404,8 @@ pub struct Problem {
 /// each written with a unit constant corner so that a tiny or huge limit keeps its block's
 /// entries of order one, and the reduced formulation asks Σ − W ⪰ δW
 /// ([`REDUCED_LIMIT_MARGIN`]) so that M is rebuilt without rescaling (Y, F, Σ), which (U)
-/// and (S) forbid. Without a finite limit nothing is added, not even (X0).
+/// and (S) forbid. Without a finite limit nothing is added, not even (X0) (except for
+/// [`Objective::Effort`], which always has the (X0) blocks).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Limits {
     /// ū_i > 0 per input (+∞: unlimited); empty: no input limit.
@@ -402,7 +498,8 @@ impl Problem {
         if !(self.lambda > 0.0 && self.lambda < 1.0) {
             return Err(format!("lambda: must be in (0, 1), got {}", self.lambda));
         }
-        self.limits.validate(n, self.b.ncols())
+        self.limits.validate(n, self.b.ncols())?;
+        self.objective.validate(n, self.b.ncols(), &self.limits)
     }
 }
 
@@ -532,11 +629,258 @@ impl Units {
     }
 }
 
+/// Eᵀ (q × (n(n−1)/2 + m·n for a fixed gain)) of the homogeneous equality conditions on
+/// u = (svec Y, vec F): the antisymmetric part of A Y + B F (rows (i, j), i < j), and
+/// F − K Y for a fixed gain K. Row = variable of u, column = condition.
+fn equality_matrix(a: &Mat<f64>, b: &Mat<f64>, k: Option<&Mat<f64>>) -> Mat<f64> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let tri = n * (n + 1) / 2;
+    let n_asym = n * (n - 1) / 2;
+    let n_gain = if k.is_some() { m * n } else { 0 };
+    let mut et = Mat::<f64>::zeros(tri + m * n, n_asym + n_gain);
+    equality_rows_y(a, k, &mut et);
+    let asym_row = |i: usize, j: usize| j * (j - 1) / 2 + i; // i < j
+    for j in 0..n {
+        for l in 0..m {
+            let var = tri + j * m + l;
+            // H = B·E_lj: column j = B[:, l].
+            for i in 0..n {
+                if i < j {
+                    et[(var, asym_row(i, j))] += b[(i, l)];
+                } else if i > j {
+                    et[(var, asym_row(j, i))] -= b[(i, l)];
+                }
+            }
+            if k.is_some() {
+                et[(var, n_asym + j * m + l)] += 1.0;
+            }
+        }
+    }
+    et
+}
+
+/// The rows of [`equality_matrix`] for the svec Y entries: (A Y_basis)_ij − (A Y_basis)_ji
+/// and −K Y_basis.
+fn equality_rows_y(a: &Mat<f64>, k: Option<&Mat<f64>>, et: &mut Mat<f64>) {
+    let n = a.nrows();
+    let n_asym = n * (n - 1) / 2;
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let asym_row = |i: usize, j: usize| j * (j - 1) / 2 + i; // i < j
+    for bb in 0..n {
+        for aa in 0..=bb {
+            let var = tri_index(aa, bb);
+            // H = A·Y_basis: columns bb = A[:, aa]·c, aa = A[:, bb]·c.
+            let c = if aa == bb { 1.0 } else { r };
+            let mut h = Mat::<f64>::zeros(n, n);
+            for i in 0..n {
+                h[(i, bb)] += c * a[(i, aa)];
+                if aa != bb {
+                    h[(i, aa)] += c * a[(i, bb)];
+                }
+            }
+            for j in 1..n {
+                for i in 0..j {
+                    et[(var, asym_row(i, j))] = h[(i, j)] - h[(j, i)];
+                }
+            }
+            if let Some(k) = k {
+                // (F − K Y)_{l j}: −K·Y_basis.
+                for l in 0..k.nrows() {
+                    et[(var, n_asym + bb * k.nrows() + l)] -= c * k[(l, aa)];
+                    if aa != bb {
+                        et[(var, n_asym + aa * k.nrows() + l)] -= c * k[(l, bb)];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Sparse terms x_{first + svec(a, b)} · (E_ab + E_ba)/√2 (E_aa alone on the diagonal) for
+/// a d×d symmetric matrix variable placed at rows/columns offset.. of its block (M of the
+/// full formulation, X of the cost).
+fn svec_terms(d: usize, offset: usize, first: usize) -> Vec<SparseTerm> {
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let mut v = Vec::with_capacity(d * (d + 1) / 2);
+    for bb in 0..d {
+        for aa in 0..=bb {
+            let entries = if aa == bb {
+                vec![(offset + aa, offset + aa, 1.0)]
+            } else {
+                vec![(offset + aa, offset + bb, r), (offset + bb, offset + aa, r)]
+            };
+            v.push(SparseTerm {
+                var: first + tri_index(aa, bb),
+                entries,
+            });
+        }
+    }
+    v
+}
+
+/// Theorem 1's blocks in the balanced units and the number of extra variables they use
+/// (M's svec in the full formulation): [[λY, Z], [Z, Y]] ⪰ 0, then either the full
+/// formulation's two blocks in M or the reduced Σ − W ⪰ 0 (Σ − (1 + δ)W ⪰ 0 with a finite
+/// limit or an objective, δ = [`REDUCED_LIMIT_MARGIN`]).
+fn theorem1_blocks(
+    p: &Problem,
+    formulation: Formulation,
+    w: &Mat<f64>,
+    pl: usize,
+    map: &dyn Fn(Vec<Lin>) -> Theorem1Map,
+) -> (Vec<Block>, usize) {
+    let n = w.nrows();
+    let boxed = |parts| Some(Box::new(map(parts)) as Box<dyn LinearMap>);
+    let zero = Lin::default();
+    let mut blocks = vec![Block {
+        constant: Mat::zeros(2 * n, 2 * n),
+        map: boxed(vec![lin(p.lambda, 0.0, 0.0), lin(0.0, 0.0, 1.0), lin(1.0, 0.0, 0.0)]),
+        sparse: vec![],
+    }];
+    if formulation == Formulation::Full {
+        let c2 = Mat::from_fn(2 * n, 2 * n, |i, j| if i < n && j < n { -w[(i, j)] } else { 0.0 });
+        blocks.push(Block {
+            constant: c2,
+            map: boxed(vec![lin(0.0, 1.0, 0.0), lin(0.0, 0.0, 1.0), zero]),
+            sparse: svec_terms(n, n, pl),
+        });
+        blocks.push(Block {
+            constant: Mat::zeros(2 * n, 2 * n),
+            map: boxed(vec![zero, lin(1.0, 0.0, 0.0), lin(0.0, 1.0, 0.0)]),
+            sparse: svec_terms(n, 0, pl),
+        });
+        return (blocks, n * (n + 1) / 2);
+    }
+    let margin = match p.limits.is_active() || p.objective.is_optimisation() {
+        true => 1.0 + REDUCED_LIMIT_MARGIN,
+        false => 1.0,
+    };
+    blocks.push(Block {
+        constant: w * -margin,
+        map: boxed(vec![lin(0.0, 1.0, 0.0)]),
+        sparse: vec![],
+    });
+    (blocks, 0)
+}
+
+/// The objective's own blocks in the balanced units (Ŷ = DYD⁻¹… as in [`Units`]) and the
+/// number of extra variables they add after the first `pl` (lifted) ones:
+///
+/// - Cost: (C) [[Ŷ − Ŵ, Ẑ], [Ẑ, Ŷ]] ⪰ 0 (the plant's block is w·diag(D, D)(·)diag(D, D))
+///   and (X) [[X̂, F̂], [F̂ᵀ, Ŷ]] ⪰ 0 with X = w·S X̂ S, X̂'s svec the m(m+1)/2 extras;
+/// - Effort: (G) [[γ, f̂_i/ŝ_i], [f̂_iᵀ/ŝ_i, Ŷ]] ⪰ 0 per input, ŝ_i = s_i/(S_ii√w)
+///   (f_i Y⁻¹ f_iᵀ = w S_ii² f̂_i Ŷ⁻¹ f̂_iᵀ), γ the one extra.
+fn objective_blocks(
+    p: &Problem,
+    units: &Units,
+    w: &Mat<f64>,
+    pl: usize,
+    map: &dyn Fn(Vec<Lin>) -> Theorem1Map,
+) -> (Vec<Block>, usize) {
+    let (n, m) = (p.a.nrows(), p.b.ncols());
+    let limit_map = |kind| Some(Box::new(LimitMap { n, m, kind }) as Box<dyn LinearMap>);
+    match &p.objective {
+        Objective::Feasible => (vec![], 0),
+        Objective::Cost { .. } => {
+            let c = Mat::from_fn(2 * n, 2 * n, |i, j| if i < n && j < n { -w[(i, j)] } else { 0.0 });
+            let parts = vec![lin(1.0, 0.0, 0.0), lin(0.0, 0.0, 1.0), lin(1.0, 0.0, 0.0)];
+            let cost = Block {
+                constant: c,
+                map: Some(Box::new(map(parts))),
+                sparse: vec![],
+            };
+            let gain = Block {
+                constant: Mat::zeros(m + n, m + n),
+                map: limit_map(LimitKind::Gain),
+                sparse: svec_terms(m, 0, pl),
+            };
+            (vec![cost, gain], m * (m + 1) / 2)
+        }
+        Objective::Effort => {
+            let rw = units.w.sqrt();
+            let blocks = (0..m)
+                .map(|i| {
+                    let s = p.limits.inputs.get(i).copied().filter(|u| u.is_finite()).unwrap_or(1.0);
+                    Block {
+                        constant: Mat::zeros(n + 1, n + 1),
+                        map: limit_map(LimitKind::Bordered {
+                            row: i,
+                            coef: units.s[i] * rw / s,
+                        }),
+                        sparse: vec![SparseTerm {
+                            var: pl,
+                            entries: vec![(0, 0, 1.0)],
+                        }],
+                    }
+                })
+                .collect();
+            (blocks, 1)
+        }
+    }
+}
+
+/// The objective c of the lifted SDP and the factor `unit` with J = unit · cᵀx in the
+/// plant's units (0 for Feasible, with c = 0).
+///
+/// Cost: J = w·(tr(Q̂Ŷ) + 2 tr(N̂F̂) + tr(R̂X̂)), Q̂ = DQD, N̂ = DNS, R̂ = SRS; its coefficients
+/// g on u = (svec Ŷ, vec F̂) give c_lift = Nᵀg (N the lifting), and X̂'s svec coefficients
+/// follow. c is divided by tr(Q̂Ŵ) (≤ the optimum for N = 0, since Ŷ ⪰ Ŵ; else by the largest
+/// coefficient) so that the scaled optimum is of order one or more, and unit = w·divisor.
+/// Effort: c = e_γ, unit = 1 (γ itself is unit-free: f_iY⁻¹f_iᵀ ≤ γ s_i²).
+fn objective_vector(p: &Problem, units: &Units, lift: &Mat<f64>, n_extra: usize) -> (Vec<f64>, f64) {
+    let pl = lift.ncols();
+    let mut c = vec![0.0; pl + n_extra];
+    match &p.objective {
+        Objective::Feasible => (c, 0.0),
+        Objective::Effort => {
+            c[pl] = 1.0;
+            (c, 1.0)
+        }
+        Objective::Cost { q, r, n: cross } => {
+            let (d, s) = (&units.d, &units.s);
+            let (n, m) = (p.a.nrows(), p.b.ncols());
+            let qh = Mat::from_fn(n, n, |i, j| d[i] * q[(i, j)] * d[j]);
+            let rh = Mat::from_fn(m, m, |i, j| s[i] * r[(i, j)] * s[j]);
+            let nh = Mat::from_fn(n, m, |i, j| d[i] * cross[(i, j)] * s[j]);
+            let (mut g, x_coef) = (svec_coefficients(&qh), svec_coefficients(&rh));
+            for j in 0..n {
+                for l in 0..m {
+                    g.push(2.0 * nh[(j, l)]);
+                }
+            }
+            for (k, ck) in c[..pl].iter_mut().enumerate() {
+                *ck = lift.col_as_slice(k).iter().zip(&g).map(|(a, b)| a * b).sum();
+            }
+            c[pl..].copy_from_slice(&x_coef);
+            let largest = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let div = if largest > 0.0 { largest } else { 1.0 };
+            c.iter_mut().for_each(|v| *v /= div);
+            (c, units.w * div)
+        }
+    }
+}
+
+/// Coefficients of ⟨S, X⟩ on svec X (upper triangle in column order, off-diagonal entries
+/// scaled by √2): S_aa, and (S_ab + S_ba)/√2.
+fn svec_coefficients(s: &Mat<f64>) -> Vec<f64> {
+    let d = s.nrows();
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let mut g = vec![0.0; d * (d + 1) / 2];
+    for b in 0..d {
+        for a in 0..=b {
+            g[tri_index(a, b)] = if a == b { s[(a, a)] } else { r * (s[(a, b)] + s[(b, a)]) };
+        }
+    }
+    g
+}
+
 /// Theorem 1 lifted to an [`Sdp`], and how to read Y, F, Σ, M back from its solution.
 pub struct Lifted {
     pub sdp: Sdp,
     /// The change of units the SDP is posed in.
     pub units: Units,
+    /// J = objective_unit · cᵀx in the plant's units; 0 for [`Objective::Feasible`].
+    objective_unit: f64,
     n: usize,
     m: usize,
     a: Mat<f64>,
@@ -556,68 +900,19 @@ pub struct Point {
 }
 
 impl Lifted {
-    /// Builds the program for a validated problem.
+    /// Builds the program for a validated problem: the equality eliminated by the lifting,
+    /// Theorem 1's blocks (the reduced ones for an objective), the limit blocks, then the
+    /// objective's own blocks and its c (see [`Objective`]), all in the balanced units.
     pub fn new(p: &Problem) -> Lifted {
         let (n, m) = (p.a.nrows(), p.b.ncols());
         let units = Units::balance(&p.a, &p.b, &p.w);
         let (a, b, w, k) = units.apply(p);
         let (a, b, w) = (to_faer(&a), to_faer(&b), to_faer(&w));
-        let tri = n * (n + 1) / 2;
-        let q = tri + m * n;
-        let n_asym = n * (n - 1) / 2;
-        let n_gain = if p.fixed_gain.is_some() { m * n } else { 0 };
-        // Eᵀ: row = variable of u, column = constraint.
-        let mut et = Mat::<f64>::zeros(q, n_asym + n_gain);
-        let r = std::f64::consts::FRAC_1_SQRT_2;
-        let asym_row = |i: usize, j: usize| j * (j - 1) / 2 + i; // i < j
-        let k = k.as_ref().map(to_faer);
-        for bb in 0..n {
-            for aa in 0..=bb {
-                let var = tri_index(aa, bb);
-                // H = A·Y_basis: columns bb = A[:, aa]·c, aa = A[:, bb]·c.
-                let c = if aa == bb { 1.0 } else { r };
-                let mut h = Mat::<f64>::zeros(n, n);
-                for i in 0..n {
-                    h[(i, bb)] += c * a[(i, aa)];
-                    if aa != bb {
-                        h[(i, aa)] += c * a[(i, bb)];
-                    }
-                }
-                for j in 1..n {
-                    for i in 0..j {
-                        et[(var, asym_row(i, j))] = h[(i, j)] - h[(j, i)];
-                    }
-                }
-                if let Some(k) = &k {
-                    // (F − K Y)_{l j}: −K·Y_basis.
-                    for l in 0..m {
-                        et[(var, n_asym + bb * m + l)] -= c * k[(l, aa)];
-                        if aa != bb {
-                            et[(var, n_asym + aa * m + l)] -= c * k[(l, bb)];
-                        }
-                    }
-                }
-            }
-        }
-        for j in 0..n {
-            for l in 0..m {
-                let var = tri + j * m + l;
-                // H = B·E_lj: column j = B[:, l].
-                for i in 0..n {
-                    if i < j {
-                        et[(var, asym_row(i, j))] += b[(i, l)];
-                    } else if i > j {
-                        et[(var, asym_row(j, i))] -= b[(i, l)];
-                    }
-                }
-                if k.is_some() {
-                    et[(var, n_asym + j * m + l)] += 1.0;
-                }
-            }
-        }
-        let lift = null_space(&et);
-        drop(et);
-        let full = p.formulation == Formulation::Full;
+        let lift = null_space(&equality_matrix(&a, &b, k.as_ref().map(to_faer).as_ref()));
+        let formulation = match p.objective.is_optimisation() {
+            true => Formulation::Reduced,
+            false => p.formulation,
+        };
         let map = |parts: Vec<Lin>| Theorem1Map {
             n,
             m,
@@ -626,75 +921,40 @@ impl Lifted {
             alpha: p.alpha,
             parts,
         };
-        let lam = p.lambda;
-        let zero = Lin::default();
-        let mut blocks = vec![Block {
-            constant: Mat::zeros(2 * n, 2 * n),
-            map: Some(Box::new(map(vec![lin(lam, 0.0, 0.0), lin(0.0, 0.0, 1.0), lin(1.0, 0.0, 0.0)])) as _),
-            sparse: vec![],
-        }];
-        let n_extra = if full { tri } else { 0 };
-        if full {
-            let m_terms = |offset: usize| -> Vec<SparseTerm> {
-                let mut v = Vec::with_capacity(tri);
-                for bb in 0..n {
-                    for aa in 0..=bb {
-                        let entries = if aa == bb {
-                            vec![(offset + aa, offset + aa, 1.0)]
-                        } else {
-                            vec![(offset + aa, offset + bb, r), (offset + bb, offset + aa, r)]
-                        };
-                        v.push(SparseTerm {
-                            var: lift.ncols() + tri_index(aa, bb),
-                            entries,
-                        });
-                    }
-                }
-                v
-            };
-            let c2 = Mat::from_fn(2 * n, 2 * n, |i, j| if i < n && j < n { -w[(i, j)] } else { 0.0 });
-            blocks.push(Block {
-                constant: c2,
-                map: Some(Box::new(map(vec![lin(0.0, 1.0, 0.0), lin(0.0, 0.0, 1.0), zero])) as _),
-                sparse: m_terms(n),
-            });
-            blocks.push(Block {
-                constant: Mat::zeros(2 * n, 2 * n),
-                map: Some(Box::new(map(vec![zero, lin(1.0, 0.0, 0.0), lin(0.0, 1.0, 0.0)])) as _),
-                sparse: m_terms(0),
-            });
-        } else {
-            let margin = if p.limits.is_active() {
-                1.0 + REDUCED_LIMIT_MARGIN
-            } else {
-                1.0
-            };
-            blocks.push(Block {
-                constant: &w * -margin,
-                map: Some(Box::new(map(vec![lin(0.0, 1.0, 0.0)])) as _),
-                sparse: vec![],
-            });
-        }
-        blocks.extend(limit_blocks(&p.limits, &units, n, m));
-        let n_vars = lift.ncols() + n_extra;
+        let pl = lift.ncols();
+        let (mut blocks, theorem_extra) = theorem1_blocks(p, formulation, &w, pl, &map);
+        let always_x0 = p.objective == Objective::Effort;
+        blocks.extend(limit_blocks(&p.limits, &units, n, m, always_x0));
+        let (obj_blocks, obj_extra) = objective_blocks(p, &units, &w, pl, &map);
+        blocks.extend(obj_blocks);
+        let n_extra = theorem_extra + obj_extra;
+        let (c, objective_unit) = objective_vector(p, &units, &lift, n_extra);
         let mut lifted = Lifted {
             sdp: Sdp {
                 lift,
                 n_extra,
-                c: vec![0.0; n_vars],
+                c,
                 blocks,
                 images: Default::default(),
             },
             units,
+            objective_unit,
             n,
             m,
             a,
             b,
             alpha: p.alpha,
-            formulation: p.formulation,
+            formulation,
         };
         lifted.equilibrate();
         lifted
+    }
+
+    /// The objective in the plant's units at the SDP's x (None for [`Objective::Feasible`]):
+    /// J = objective_unit · cᵀx (see [`objective_vector`]).
+    pub fn objective_value(&self, x: &[f64]) -> Option<f64> {
+        (self.objective_unit > 0.0)
+            .then(|| self.objective_unit * x.iter().zip(&self.sdp.c).map(|(x, c)| x * c).sum::<f64>())
     }
 
     /// Divides each block by the largest Frobenius norm among its constant and its

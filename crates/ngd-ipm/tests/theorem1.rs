@@ -127,6 +127,7 @@ fn infeasibility_is_detected() {
                 fixed_gain: None,
                 formulation: f,
                 limits: Default::default(),
+                objective: Default::default(),
             };
             let sol = solve(&pr, &Settings::default());
             println!(
@@ -147,6 +148,7 @@ fn infeasibility_is_detected() {
         fixed_gain: None,
         formulation: Formulation::Reduced,
         limits: Default::default(),
+        objective: Default::default(),
     };
     assert_eq!(solve(&p, &Settings::default()).status, Status::Solved);
 }

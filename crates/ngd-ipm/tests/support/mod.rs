@@ -34,6 +34,7 @@ pub fn problem(p: &Plant, alpha: f64, lambda: f64, formulation: Formulation) -> 
         fixed_gain: None,
         formulation,
         limits: limits_of(p),
+        objective: Default::default(),
     }
 }
 
