@@ -4,8 +4,10 @@
 //! PSD cone is scaled as V·X·V with O(d³) products, and the Newton system is the small
 //! dense Schur complement in the remaining variables (see README.md).
 //!
-//! [`sdp`] is the general block-diagonal SDP solver; [`theorem1`] poses Theorem 1 on it;
-//! [`solve`] does both and returns Y, F, Σ, M in the plant's units.
+//! [`sdp`] is the general block-diagonal SDP solver; [`theorem1`] poses Theorem 1 on it,
+//! as a feasibility problem or with a design [`Objective`] (the cost bound or the input
+//! effort, on the reduced program); [`solve`] does both and returns Y, F, Σ, M in the plant's
+//! units, and the objective's value.
 
 pub mod sdp;
 pub mod theorem1;

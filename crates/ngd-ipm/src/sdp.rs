@@ -150,9 +150,11 @@ pub struct Settings {
     pub step_fraction: f64,
     /// Static regularisation of the Schur complement, relative to its largest diagonal entry.
     pub static_reg: f64,
-    /// Relative duality gap |cᵀx̄ + ⟨C, z̄⟩| / max(|cᵀx̄|, |⟨C, z̄⟩|) for Solved when the program
-    /// has an objective (c ≠ 0), in place of eps_abs / eps_rel (1e-8; see README.md,
-    /// "Objectives"). AlmostSolved keeps the reduced tolerances.
+    /// For Solved when the program has an objective (c ≠ 0), in place of eps_abs / eps_rel:
+    /// the gap |cᵀx̄ + ⟨C, z̄⟩| relative to max(|cᵀx̄|, |⟨C, z̄⟩|) (1e-8), and
+    /// [`OBJECTIVE_TERMS`] times that for the complementarity ⟨s̄, z̄⟩ and the residuals'
+    /// share of the gap (see README.md, "Objectives"). AlmostSolved keeps the reduced
+    /// tolerances.
     pub eps_rel_objective: f64,
 }
 
@@ -792,6 +794,10 @@ struct Residuals {
     az_norm: f64,
     cx: f64,
     ax_minus_s_norm: f64,
+    /// ⟨s̄, z̄⟩ and |⟨x̄, r̄_x⟩| + |⟨z̄, r̄_z⟩| (x̄ = x/τ, r̄ = r/τ): the normalised gap is
+    /// cᵀx̄ + ⟨C, z̄⟩ = ⟨s̄, z̄⟩ + ⟨x̄, r̄_x⟩ − ⟨z̄, r̄_z⟩.
+    sz: f64,
+    residual_gap: f64,
 }
 
 /// The best primal infeasibility certificate so far: (‖𝒜*z‖/(−⟨C, z⟩), x, z, iteration).
@@ -871,12 +877,12 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         let converged = |feas: f64, abs: f64, rel: f64| {
             res.pres <= feas && res.dres <= feas && (res.gap <= abs || gap_rel <= rel) && point_feasible(sdp, &st, feas)
         };
-        // With an objective, Solved asks a gap relative to the objective itself (no absolute
-        // branch, no floor of one: a small optimum must be as accurate as a large one).
-        let gap_obj = res.gap / (res.cx.abs().max(res.cz.abs()) / st.tau);
         let solved = match objective {
             false => converged(settings.eps_feas, settings.eps_abs, settings.eps_rel),
-            true => converged(settings.eps_feas, 0.0, f64::INFINITY) && gap_obj <= settings.eps_rel_objective,
+            true => {
+                converged(settings.eps_feas, 0.0, f64::INFINITY)
+                    && objective_converged(&res, st.tau, settings.eps_rel_objective)
+            }
         };
         if solved {
             return finish(Status::Solved, &st);
@@ -947,6 +953,24 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
     unreachable!("the loop returns at iter == max_iter")
 }
 
+/// Solved's gap test for a program with an objective, relative to the objective itself (no
+/// absolute branch, no floor of one: a small optimum must be as accurate as a large one):
+/// |cᵀx̄ + ⟨C, z̄⟩| ≤ eps·scale, scale = max(|cᵀx̄|, |⟨C, z̄⟩|). The normalised gap is
+/// ⟨s̄, z̄⟩ + ⟨x̄, r̄_x⟩ − ⟨z̄, r̄_z⟩, and near these optima the complementarity ⟨s̄, z̄⟩ and
+/// ⟨x̄, r̄_x⟩ cancel to a gap 30× smaller than either (the dual residual stalls at ~1e-10
+/// relative while ‖x̄‖ is ~1e4), so ⟨s̄, z̄⟩ and |⟨x̄, r̄_x⟩| + |⟨z̄, r̄_z⟩| must also be
+/// ≤ [`OBJECTIVE_TERMS`]·eps·scale: they stall at 2e-8 – 1.0e-7 of the objective (the cost
+/// programs of tests/objectives.rs, bench's n = 16 and 32) while the gap goes on to 1e-9.
+fn objective_converged(res: &Residuals, tau: f64, eps: f64) -> bool {
+    let scale = res.cx.abs().max(res.cz.abs()) / tau;
+    let terms = OBJECTIVE_TERMS * eps * scale;
+    res.gap <= eps * scale && res.sz <= terms && res.residual_gap <= terms
+}
+
+/// How much larger than the gap ⟨s̄, z̄⟩ and the residuals' share of it may be for Solved
+/// in a program with an objective ([`Settings::eps_rel_objective`]).
+pub const OBJECTIVE_TERMS: f64 = 100.0;
+
 /// Whether every block C_j + 𝒜_j(x/τ) itself (not only the slack s/τ) has
 /// λ_min ≥ −eps·‖·‖_F: a feasibility problem is only solved by a point that satisfies it.
 fn point_feasible(sdp: &Sdp, st: &State, eps: f64) -> bool {
@@ -982,7 +1006,18 @@ fn residuals(sdp: &Sdp, st: &State, c_norm: f64, h_norm: f64) -> Residuals {
     let dres = norm(&rx) / st.tau / (1.0 + c_norm + xn + zn).max(1.0);
     let gap = (cx + cz).abs() / st.tau;
     let ax_minus_s: Vec<Mat<f64>> = ax.iter().zip(&st.s).map(|(a, s)| a - s).collect();
+    let t2 = st.tau * st.tau;
+    let sz =
+        st.s.iter()
+            .zip(&st.z)
+            .map(|(s, z)| inner(s.as_ref(), z.as_ref()))
+            .sum::<f64>()
+            / t2;
+    let zr: f64 = st.z.iter().zip(&rz).map(|(z, r)| inner(z.as_ref(), r.as_ref())).sum();
+    let residual_gap = (dot(&st.x, &rx).abs() + zr.abs()) / t2;
     Residuals {
+        sz,
+        residual_gap,
         rx,
         rz,
         rtau,

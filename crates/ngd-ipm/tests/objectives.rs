@@ -113,15 +113,7 @@ fn check_cost(p: &Plant, pr: &Problem, sol: &Solution) -> DMatrix<f64> {
     let Objective::Cost { q, r, n } = &pr.objective else {
         unreachable!()
     };
-    println!(
-        "  status {:?} pres {:.1e} dres {:.1e} gap {:.1e} obj {:?}",
-        sol.status, sol.primal_residual, sol.dual_residual, sol.gap, sol.objective_value
-    );
-    assert!(
-        matches!(sol.status, Status::Solved | Status::AlmostSolved),
-        "{:?}",
-        sol.message
-    );
+    assert_eq!(sol.status, Status::Solved, "{:?}", sol.message);
     let pt = sol.point.as_ref().unwrap();
     assert!(pt.m.is_none(), "objectives pose the reduced program");
     let j = sol.objective_value.unwrap();
@@ -162,10 +154,12 @@ fn check_reference(r: &Reference, j: f64, k: &DMatrix<f64>, k_tol: f64) {
     assert!(dk <= k_tol, "K {k} vs CVXPY {}: {dk:e}", r.k);
 }
 
-/// How close K is asked to be to CVXPY's. The cost optima are flat in K: Clarabel's own K
-/// moves by 1.6e-5 (bundled plant), 3.5e-5 (cross term) and 5.1e-5 (n = 8) between its default
-/// tolerances and 1e-10 while the objective moves by 2.5e-7 – 1.4e-7 (objectives_reference.json),
-/// and the IPM's solves land within that spread; 1e-5 is not a property of the problem here.
+/// How close K is asked to be to CVXPY's (and to itself across α). The cost optima are flat
+/// in K: Clarabel's own K moves by 1.6e-5 (bundled plant), 3.5e-5 (cross term) and 5.1e-5
+/// (n = 8) between its default tolerances and 1e-10 while the objective moves by 2.5e-7,
+/// 1.4e-7 and 1.1e-6 (objectives_reference.json); the IPM's K lands within that spread
+/// (measured 1.2e-5, 4.5e-6, 6.1e-5 from CVXPY's at 1e-10, objective within 1e-7). The
+/// 1e-5 the brief asked for is not a property of these problems.
 const K_TOL: f64 = 2e-4;
 
 #[test]
@@ -194,8 +188,14 @@ fn cost_optimum_does_not_depend_on_alpha() {
     let (j0, k0) = at(0.018);
     for alpha in [0.01, 0.1] {
         let (j, k) = at(alpha);
+        println!(
+            "  vs alpha 0.018: J {:.1e}, K {:.1e}",
+            (j - j0).abs() / j0,
+            rel(&k, &k0)
+        );
         assert!((j - j0).abs() <= 1e-7 * j0, "alpha {alpha}: J {j} vs {j0}");
-        assert!(rel(&k, &k0) <= K_TOL, "alpha {alpha}: K moved {:e}", rel(&k, &k0));
+        // Measured 9.0e-7 (0.01) and 8.1e-6 (0.1): the spread of the stopping point, see K_TOL.
+        assert!(rel(&k, &k0) <= 3e-5, "alpha {alpha}: K moved {:e}", rel(&k, &k0));
     }
 }
 
@@ -388,4 +388,46 @@ fn a_fixed_gain_has_a_cost_bound_above_the_optimum() {
     let kk = check_cost(&p, &pr, &sol);
     assert!(rel(&kk, &k) <= 1e-8);
     assert!(sol.objective_value.unwrap() >= free.objective_value.unwrap());
+}
+
+/// Iterations and wall time of the objective solves against the feasibility solves, on the
+/// bundled plant and bench/problems' random n = 16 and 32 plants (α = 0.01, λ = 0.99;
+/// effort from x0 = 0.1·(1, …, 1)/√n on the random plants). Best of three runs.
+/// `cargo test --release -p ngd-ipm --test objectives -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn measure_objectives() {
+    for n in [None, Some(16), Some(32)] {
+        let p = plant(n);
+        let (nn, m) = (p.n(), p.m());
+        let x0 = match n {
+            None => p.x0.clone(),
+            Some(_) => vec![DVector::from_element(nn, 0.1 / (nn as f64).sqrt())],
+        };
+        let mut effort = problem(&p, 0.01, 0.99, Formulation::Full);
+        effort.limits.x0 = x0;
+        effort.objective = Objective::Effort;
+        let cases = [
+            ("feasible full", problem(&p, 0.01, 0.99, Formulation::Full)),
+            ("feasible reduced", problem(&p, 0.01, 0.99, Formulation::Reduced)),
+            ("cost", identity_cost(&p, 0.01)),
+            ("effort", effort),
+        ];
+        for (name, pr) in cases {
+            let runs: Vec<Solution> = (0..3).map(|_| solve(&pr, &Settings::default())).collect();
+            let best = runs
+                .iter()
+                .map(|s| s.setup_time + s.solve_time)
+                .fold(f64::INFINITY, f64::min);
+            let s = &runs[0];
+            println!(
+                "n = {nn:>2}, m = {m}: {name:<16} {:?} in {:>2} iterations, {:>8.1} ms (setup {:.1} ms), objective {:?}",
+                s.status,
+                s.iterations,
+                1e3 * best,
+                1e3 * s.setup_time,
+                s.objective_value
+            );
+        }
+    }
 }
