@@ -313,7 +313,8 @@ pub struct Problem {
     pub alpha: f64,
     /// Contraction rate 0 < λ < 1.
     pub lambda: f64,
-    /// Some(K) (m×n): add F = K Y (the search for Y, Σ, M representing a given gain).
+    /// Some(K) (m×n): add F = K Y (the search for Y, Σ, M representing a given gain; with an
+    /// objective, that gain's cost bound or effort).
     pub fixed_gain: Option<DMatrix<f64>>,
     pub formulation: Formulation,
     /// Input and state limits and the initial states they hold from (none by default).
@@ -459,7 +460,24 @@ impl Limits {
 pub const REDUCED_LIMIT_MARGIN: f64 = 1e-6;
 
 impl Problem {
-    /// Shapes, finiteness, α > 0, 0 < λ < 1, W symmetric with a positive diagonal.
+    /// Theorem 1 for (A, B, W, α, λ) with the defaults: free gain, [`Formulation::Full`], no
+    /// limits, [`Objective::Feasible`] (set the other fields with struct update syntax).
+    pub fn new(a: DMatrix<f64>, b: DMatrix<f64>, w: DMatrix<f64>, alpha: f64, lambda: f64) -> Problem {
+        Problem {
+            a,
+            b,
+            w,
+            alpha,
+            lambda,
+            fixed_gain: None,
+            formulation: Formulation::default(),
+            limits: Limits::default(),
+            objective: Objective::default(),
+        }
+    }
+
+    /// Shapes, finiteness, α > 0, 0 < λ < 1, W symmetric with a positive diagonal, and the
+    /// objective's data ([`Objective`]).
     pub fn validate(&self) -> Result<(), String> {
         let n = self.a.nrows();
         if n == 0 || self.a.ncols() != n {
@@ -951,7 +969,7 @@ impl Lifted {
     }
 
     /// The objective in the plant's units at the SDP's x (None for [`Objective::Feasible`]):
-    /// J = objective_unit · cᵀx (see [`objective_vector`]).
+    /// J = objective_unit · cᵀx (README.md, "Objectives": the units).
     pub fn objective_value(&self, x: &[f64]) -> Option<f64> {
         (self.objective_unit > 0.0)
             .then(|| self.objective_unit * x.iter().zip(&self.sdp.c).map(|(x, c)| x * c).sum::<f64>())
@@ -1082,6 +1100,67 @@ mod tests {
                 m.max((ntn[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs())
             });
         (e1, e2)
+    }
+
+    /// ⟨t, L(u)⟩ = ⟨L*(t), u⟩ for every map kind (Theorem 1's blocks, the limit blocks, the
+    /// cost's (X) block), on pseudo-random u and symmetric t.
+    #[test]
+    fn every_map_is_the_adjoint_of_its_adjoint() {
+        let (n, m) = (4, 2);
+        let a = crate::sdp::tests::matrix(n, n, 11);
+        let b = crate::sdp::tests::matrix(n, m, 12);
+        let parts = vec![lin(0.9, 0.3, -0.7), lin(0.2, 1.0, 0.5), lin(1.0, -0.4, 0.1)];
+        let maps: Vec<Box<dyn LinearMap>> = vec![
+            Box::new(Theorem1Map {
+                n,
+                m,
+                a: a.clone(),
+                b: b.clone(),
+                alpha: 0.02,
+                parts,
+            }),
+            Box::new(Theorem1Map {
+                n,
+                m,
+                a,
+                b,
+                alpha: 0.02,
+                parts: vec![lin(0.0, 1.0, 0.0)],
+            }),
+            Box::new(LimitMap {
+                n,
+                m,
+                kind: LimitKind::Bordered { row: 1, coef: 0.7 },
+            }),
+            Box::new(LimitMap {
+                n,
+                m,
+                kind: LimitKind::Diagonal { j: 2, coef: 1.3 },
+            }),
+            Box::new(LimitMap {
+                n,
+                m,
+                kind: LimitKind::Gain,
+            }),
+        ];
+        let q = n * (n + 1) / 2 + m * n;
+        let u: Vec<f64> = crate::sdp::tests::matrix(q, 1, 13).col_as_slice(0).to_vec();
+        for (k, map) in maps.iter().enumerate() {
+            let d = map.dim();
+            let t = crate::sdp::sym(crate::sdp::tests::matrix(d, d, 14 + k as u64).as_ref());
+            let lu = map.apply(&u);
+            let lhs: f64 = (0..d)
+                .flat_map(|i| (0..d).map(move |j| (i, j)))
+                .map(|(i, j)| t[(i, j)] * lu[(i, j)])
+                .sum();
+            let mut g = vec![0.0; q];
+            map.adjoint_add(t.as_ref(), &mut g);
+            let rhs: f64 = g.iter().zip(&u).map(|(a, b)| a * b).sum();
+            assert!(
+                (lhs - rhs).abs() <= 1e-13 * lhs.abs().max(1.0),
+                "map {k}: {lhs} vs {rhs}"
+            );
+        }
     }
 
     #[test]
