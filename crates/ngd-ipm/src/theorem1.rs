@@ -349,7 +349,10 @@ pub enum Objective {
     /// Minimise γ over T(α, λ), (X0) [[1, x0ᵀ], [x0, Y]] ⪰ 0 for every x0 point (always,
     /// limits or not), the limits, and (G) [[γ, f_i/s_i], [f_iᵀ/s_i, Y]] ⪰ 0 per input i
     /// (f_i Y⁻¹ f_iᵀ ≤ γ s_i², s_i = ū_i where finite, else 1): from the x0 set,
-    /// |u_i(k)| ≤ s_i √γ for all k ≥ 0 (noise-free). Needs at least one x0 point.
+    /// |u_i(k)| ≤ s_i √γ for all k ≥ 0 (noise-free). Needs at least one x0 point. On the
+    /// bundled plant and bench's random plants γ keeps decreasing as Y grows (no minimiser):
+    /// the returned point keeps the guarantee, but its γ depends on where the solver stops
+    /// (README.md, "Objectives").
     Effort,
 }
 
