@@ -150,6 +150,12 @@ pub struct Settings {
     pub step_fraction: f64,
     /// Static regularisation of the Schur complement, relative to its largest diagonal entry.
     pub static_reg: f64,
+    /// For Solved when the program has an objective (c ≠ 0), in place of eps_abs / eps_rel:
+    /// the gap |cᵀx̄ + ⟨C, z̄⟩| relative to max(|cᵀx̄|, |⟨C, z̄⟩|) (1e-8), and
+    /// [`OBJECTIVE_TERMS`] times that for the complementarity ⟨s̄, z̄⟩ and the residuals'
+    /// share of the gap (see README.md, "Objectives"). AlmostSolved keeps the reduced
+    /// tolerances.
+    pub eps_rel_objective: f64,
 }
 
 impl Default for Settings {
@@ -166,6 +172,7 @@ impl Default for Settings {
             eps_feas_reduced: 1e-4,
             step_fraction: 0.99,
             static_reg: 1e-13,
+            eps_rel_objective: 1e-8,
         }
     }
 }
@@ -182,6 +189,7 @@ impl Settings {
             ("eps_abs_reduced", self.eps_abs_reduced),
             ("eps_rel_reduced", self.eps_rel_reduced),
             ("eps_feas_reduced", self.eps_feas_reduced),
+            ("eps_rel_objective", self.eps_rel_objective),
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -410,6 +418,11 @@ impl Sdp {
     }
     pub fn n_vars(&self) -> usize {
         self.n_lift() + self.n_extra
+    }
+    /// Whether c ≠ 0 (an optimisation, not a feasibility problem): then [`Settings::eps_rel_objective`]
+    /// decides Solved, and the search direction's Δs comes from the primal equation.
+    pub fn has_objective(&self) -> bool {
+        self.c.iter().any(|&v| v != 0.0)
     }
 
     /// Shapes, finiteness and index ranges.
@@ -781,6 +794,10 @@ struct Residuals {
     az_norm: f64,
     cx: f64,
     ax_minus_s_norm: f64,
+    /// ⟨s̄, z̄⟩ and |⟨x̄, r̄_x⟩| + |⟨z̄, r̄_z⟩| (x̄ = x/τ, r̄ = r/τ): the normalised gap is
+    /// cᵀx̄ + ⟨C, z̄⟩ = ⟨s̄, z̄⟩ + ⟨x̄, r̄_x⟩ − ⟨z̄, r̄_z⟩.
+    sz: f64,
+    residual_gap: f64,
 }
 
 /// The best primal infeasibility certificate so far: (‖𝒜*z‖/(−⟨C, z⟩), x, z, iteration).
@@ -816,6 +833,7 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
     let mut step = 0.0;
     let mut small_steps = 0;
     let mut best_cert: Option<Certificate> = None;
+    let objective = sdp.has_objective();
     for iter in 0..=settings.max_iter {
         let res = residuals(sdp, &st, c_norm, h_norm);
         let mu = (st
@@ -859,7 +877,14 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
         let converged = |feas: f64, abs: f64, rel: f64| {
             res.pres <= feas && res.dres <= feas && (res.gap <= abs || gap_rel <= rel) && point_feasible(sdp, &st, feas)
         };
-        if converged(settings.eps_feas, settings.eps_abs, settings.eps_rel) {
+        let solved = match objective {
+            false => converged(settings.eps_feas, settings.eps_abs, settings.eps_rel),
+            true => {
+                converged(settings.eps_feas, 0.0, f64::INFINITY)
+                    && objective_converged(&res, st.tau, settings.eps_rel_objective)
+            }
+        };
+        if solved {
             return finish(Status::Solved, &st);
         }
         let almost = || {
@@ -928,6 +953,24 @@ pub fn solve(sdp: &Sdp, settings: &Settings, progress: &mut dyn FnMut(&Iteration
     unreachable!("the loop returns at iter == max_iter")
 }
 
+/// Solved's gap test for a program with an objective, relative to the objective itself (no
+/// absolute branch, no floor of one: a small optimum must be as accurate as a large one):
+/// |cᵀx̄ + ⟨C, z̄⟩| ≤ eps·scale, scale = max(|cᵀx̄|, |⟨C, z̄⟩|). The normalised gap is
+/// ⟨s̄, z̄⟩ + ⟨x̄, r̄_x⟩ − ⟨z̄, r̄_z⟩, and near these optima the complementarity ⟨s̄, z̄⟩ and
+/// ⟨x̄, r̄_x⟩ cancel to a gap 30× smaller than either (the dual residual stalls at ~1e-10
+/// relative while ‖x̄‖ is ~1e4), so ⟨s̄, z̄⟩ and |⟨x̄, r̄_x⟩| + |⟨z̄, r̄_z⟩| must also be
+/// ≤ [`OBJECTIVE_TERMS`]·eps·scale: they stall at 2e-8 – 1.0e-7 of the objective (the cost
+/// programs of tests/objectives.rs, bench's n = 16 and 32) while the gap goes on to 1e-9.
+fn objective_converged(res: &Residuals, tau: f64, eps: f64) -> bool {
+    let scale = res.cx.abs().max(res.cz.abs()) / tau;
+    let terms = OBJECTIVE_TERMS * eps * scale;
+    res.gap <= eps * scale && res.sz <= terms && res.residual_gap <= terms
+}
+
+/// How much larger than the gap ⟨s̄, z̄⟩ and the residuals' share of it may be for Solved
+/// in a program with an objective ([`Settings::eps_rel_objective`]).
+pub const OBJECTIVE_TERMS: f64 = 100.0;
+
 /// Whether every block C_j + 𝒜_j(x/τ) itself (not only the slack s/τ) has
 /// λ_min ≥ −eps·‖·‖_F: a feasibility problem is only solved by a point that satisfies it.
 fn point_feasible(sdp: &Sdp, st: &State, eps: f64) -> bool {
@@ -963,7 +1006,18 @@ fn residuals(sdp: &Sdp, st: &State, c_norm: f64, h_norm: f64) -> Residuals {
     let dres = norm(&rx) / st.tau / (1.0 + c_norm + xn + zn).max(1.0);
     let gap = (cx + cz).abs() / st.tau;
     let ax_minus_s: Vec<Mat<f64>> = ax.iter().zip(&st.s).map(|(a, s)| a - s).collect();
+    let t2 = st.tau * st.tau;
+    let sz =
+        st.s.iter()
+            .zip(&st.z)
+            .map(|(s, z)| inner(s.as_ref(), z.as_ref()))
+            .sum::<f64>()
+            / t2;
+    let zr: f64 = st.z.iter().zip(&rz).map(|(z, r)| inner(z.as_ref(), r.as_ref())).sum();
+    let residual_gap = (dot(&st.x, &rx).abs() + zr.abs()) / t2;
     Residuals {
+        sz,
+        residual_gap,
         rx,
         rz,
         rtau,
@@ -1015,6 +1069,36 @@ fn start(sdp: &Sdp, settings: &Settings) -> Option<State> {
     })
 }
 
+/// A solution x of the Schur system and its Δz = sign·V 𝒜(x) V + (a constant), corrected so
+/// that the Δz actually computed satisfies 𝒜*Δz = target: δ = H⁻¹ sign (target − 𝒜*Δz),
+/// x += δ, 𝒜x += 𝒜δ, Δz += sign·V 𝒜δ V. Forming Δz = V(· − 𝒜x)V cancels in the directions
+/// where V is large (near the optimum of a program with an objective), and the dual residual
+/// then grew by ×7 per iteration on the bundled plant's cost; the correction is formed
+/// without that cancellation (δ is small). Two rounds.
+fn correct_dual(
+    sdp: &Sdp,
+    llt: &faer::linalg::solvers::Llt<f64>,
+    sc: &[Scaling],
+    sign: f64,
+    target: &[f64],
+    (x, ax, dz): (&mut Vec<f64>, &mut Vec<Mat<f64>>, &mut Vec<Mat<f64>>),
+) {
+    for _ in 0..2 {
+        let r: Vec<f64> = target
+            .iter()
+            .zip(sdp.adjoint(dz))
+            .map(|(t, a)| sign * (t - a))
+            .collect();
+        let delta = solve_vec(llt, &r);
+        let ad = sdp.apply(&delta);
+        x.iter_mut().zip(&delta).for_each(|(x, d)| *x += d);
+        for ((w, (a, d)), z) in sc.iter().zip(ax.iter_mut().zip(&ad)).zip(dz.iter_mut()) {
+            *a += d;
+            *z += congruence(w.v.as_ref(), d.as_ref()) * sign;
+        }
+    }
+}
+
 /// One Mehrotra predictor–corrector iteration; returns the step length taken.
 fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: f64) -> Option<f64> {
     let sc: Vec<Scaling> =
@@ -1035,6 +1119,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
     for (r, c) in rhs_v.iter_mut().zip(&sdp.c) {
         *r += c;
     }
+    let objective = sdp.has_objective();
     let v = solve_vec(&llt, &rhs_v);
     let av = sdp.apply(&v);
     let dz_v: Vec<Mat<f64>> = sdp
@@ -1044,6 +1129,10 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         .zip(&av)
         .map(|((b, w), a)| congruence(w.v.as_ref(), (a - &b.constant).as_ref()))
         .collect();
+    let (mut v, mut av, mut dz_v) = (v, av, dz_v);
+    if objective {
+        correct_dual(sdp, &llt, &sc, 1.0, &sdp.c, (&mut v, &mut av, &mut dz_v));
+    }
     let c_dzv: f64 = sdp
         .blocks
         .iter()
@@ -1073,15 +1162,19 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         for (r, rx) in rhs.iter_mut().zip(&res.rx) {
             *r -= eta * rx;
         }
-        let u = solve_vec(&llt, &rhs);
-        let au = sdp.apply(&u);
-        let dz_u: Vec<Mat<f64>> = sc
+        let mut u = solve_vec(&llt, &rhs);
+        let mut au = sdp.apply(&u);
+        let mut dz_u: Vec<Mat<f64>> = sc
             .iter()
             .zip(&q)
             .zip(&res.rz)
             .zip(&au)
             .map(|(((w, q), rz), a)| congruence(w.v.as_ref(), (rz * eta + q - a).as_ref()))
             .collect();
+        if objective {
+            let target: Vec<f64> = res.rx.iter().map(|r| eta * r).collect();
+            correct_dual(sdp, &llt, &sc, -1.0, &target, (&mut u, &mut au, &mut dz_u));
+        }
         let c_dzu: f64 = sdp
             .blocks
             .iter()
@@ -1091,12 +1184,24 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         let d_tau = (-eta * res.rtau - dot(&sdp.c, &u) - c_dzu - dtau / st.tau) / denom;
         let x: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a - d_tau * b).collect();
         let z: Vec<Mat<f64>> = dz_u.iter().zip(&dz_v).map(|(a, b)| a + b * d_tau).collect();
-        let s: Vec<Mat<f64>> = sc
-            .iter()
-            .zip(&q)
-            .zip(&z)
-            .map(|((w, q), dz)| q - congruence(w.g.as_ref(), dz.as_ref()))
-            .collect();
+        // Δs = 𝒜Δx + CΔτ − η r_z, the primal equation, for a program with an objective: its
+        // solution lies on the boundary, where V is ill-conditioned and Q − G Δz G (the same
+        // Δs in exact arithmetic) loses the primal residual (it grew from 1e-9 to 0.2 on the
+        // bundled plant's cost). Feasibility problems keep the complementarity form.
+        let s: Vec<Mat<f64>> = if objective {
+            sdp.blocks
+                .iter()
+                .zip(au.iter().zip(&av))
+                .zip(&res.rz)
+                .map(|((b, (au, av)), rz)| sym((au - av * d_tau + &b.constant * d_tau - rz * eta).as_ref()))
+                .collect()
+        } else {
+            sc.iter()
+                .zip(&q)
+                .zip(&z)
+                .map(|((w, q), dz)| q - congruence(w.g.as_ref(), dz.as_ref()))
+                .collect()
+        };
         let d_kappa = (dtau - st.kappa * d_tau) / st.tau;
         Dir {
             x,
