@@ -782,8 +782,13 @@ def make_limits(outdir):
 # 7. Design objectives (`cost`, `effort`): the exact programs of the objectives spec
 # --------------------------------------------------------------------------
 # The common constraints T(alpha, lambda): Z := A Y + B F with Z = Z^T (upper-triangle
-# equalities), (L1) [[lam Y, Z], [Z, Y]] >= 0, (LW) (Y - Z)/(2 alpha) - (1 + delta) W >= 0;
-# the limits (X0), (U), (S) of docs/theory.md (e); cost adds X, (C), (X); effort adds gamma, (G).
+# equalities), (L1) [[lam (1 - delta) Y, Z], [Z, Y]] >= 0, (LW) (Y - Z)/(2 alpha) - (1 + delta) W >= 0;
+# the limits (X0), (U), (S) of docs/theory.md (e); cost adds X, (C) [[Y - (1 + delta) W, Z], [Z, Y]] >= 0,
+# (X); effort adds gamma, (G).
+# OBJ_DELTA is the relative margin of the objective programs and matches ngdctl's
+# ngd::sdp::OBJECTIVE_MARGIN (src/ngd/sdp.rs, build_objective): lambda (1 - delta) in (L1), (1 + delta) W
+# in (LW) and (C), so that the programs here are exactly the ones ngdctl solves. It enters every program
+# of this section (cost; effort, its spec_program and both tie-break stages), no other fixture.
 OBJ_DELTA = 1e-6
 OBJ_TOLS = (1e-10, 1e-9, 1e-8)  # Clarabel tol_gap_abs = tol_gap_rel = tol_feas, tightest first
 OBJ_MAX_ITER = 400
@@ -870,11 +875,12 @@ class ObjProgram:
         n, m = self.n, self.m
         Zr = self.A @ Y + self.B @ F
         Z = (Zr + Zr.T) / 2
-        out = [("L1", _blk([[self.lam * Y, Z], [Z, Y]], lib)),
+        # OBJ_DELTA: ngdctl's margin (lambda (1 - delta) in L1, (1 + delta) W in LW and C)
+        out = [("L1", _blk([[self.lam * (1 - OBJ_DELTA) * Y, Z], [Z, Y]], lib)),
                ("LW", (Y - Z) / (2 * self.alpha) - (1 + OBJ_DELTA) * self.W)]
         one = np.ones((1, 1))
         if self.kind == "cost":
-            out.append(("C", _blk([[Y - self.W, Z], [Z, Y]], lib)))
+            out.append(("C", _blk([[Y - (1 + OBJ_DELTA) * self.W, Z], [Z, Y]], lib)))
             out.append(("X", _blk([[e, F], [F.T, Y]], lib)))
         if self.use_limits:
             for l, x0 in enumerate(self.x0s):
@@ -1446,9 +1452,12 @@ def make_objectives(outdir):
     gen = generator_info(
         "CVXPY + Clarabel solutions of the design-objective programs cost and effort (the objectives spec: "
         "common constraints T(alpha, lambda): Z = A Y + B F with Z = Z^T imposed by its n(n-1)/2 upper-triangle "
-        "equalities, [[lambda Y, Z],[Z, Y]] >= 0 (L1), (Y - Z)/(2 alpha) - (1 + delta) W >= 0 (LW), delta = 1e-6; "
+        "equalities, [[lambda (1 - delta) Y, Z],[Z, Y]] >= 0 (L1), (Y - Z)/(2 alpha) - (1 + delta) W >= 0 (LW), "
+        f"delta = {OBJ_DELTA:g} (generator.delta: ngdctl's relative margin ngd::sdp::OBJECTIVE_MARGIN, in L1, LW and C "
+        "of every program here, the tie-break stages and spec_program included; the objectives spec prints L1 and C "
+        "without it); "
         "limits (X0) [[1, x0^T],[x0, Y]] >= 0, (U) [[u_i^2, f_i],[f_i^T, Y]] >= 0, (S) Y_jj <= x_j^2 when some limit "
-        "is finite (cost) or always (effort, X0 for every x0 point); cost: [[Y - W, Z],[Z, Y]] >= 0 (C), [[X, F],[F^T, Y]] "
+        "is finite (cost) or always (effort, X0 for every x0 point); cost: [[Y - (1 + delta) W, Z],[Z, Y]] >= 0 (C), [[X, F],[F^T, Y]] "
         ">= 0 (X), minimise J = tr(Q Y) + 2 tr(N F) + tr(R X); effort: [[gamma, f_i/s_i],[f_i^T/s_i, Y]] >= 0 (G), "
         "s_i = u_i if finite else 1, minimise gamma). Y, F, K = F Y^-1 (u = K x) in the plant's coordinates. "
         "How each case is solved: Clarabel (tolerance ladder clarabel_settings.tolerances, first 'optimal' answer, "
