@@ -829,7 +829,7 @@ pub const FEASIBLE_MEANING: &str = "Theorem 1 alone is a feasibility problem: th
 
 /// `objective_meaning` of an optimum.
 pub const OPTIMUM_MEANING: &str =
-    "the optimum of a stated conic program (docs/theory.md (f)): every solver returns the same design to its tolerance";
+    "the optimum of a stated conic program (docs/theory.md (f)): every solver returns the same design to its tolerance (measured: J to about 1e-7, K to about 1e-4)";
 
 impl<'a> NgdReport<'a> {
     /// The report of the certified design `d`.

@@ -43,7 +43,7 @@ fn cost_design_on_the_bundled_plant_bounds_its_true_cost() {
     assert!(close(c.bound, 5.35595) < 2e-6, "bound {}", c.bound);
     // The true cost is a function of K, which the solver fixes to ~1e-5 (it moves by 3.9e-6
     // with the OpenBLAS backend); the bound is the optimum's value, fixed to ~1e-7.
-    assert!(close(c.true_cost, 0.979855) < 2e-5, "true cost {}", c.true_cost);
+    assert!(close(c.true_cost, 0.97986) < 2e-5, "true cost {}", c.true_cost);
     assert!(close(c.lqr_optimum, 0.805453) < 2e-6, "LQR {}", c.lqr_optimum);
     assert!(close(c.price, 1.2165) < 1e-4, "price {}", c.price);
     // Independently: Σ∞ from the Lyapunov equation, Y − Σ∞ ⪰ 0, the bound and true cost.
@@ -247,40 +247,62 @@ fn fixture_plant(c: &serde_json::Value) -> plant::Plant {
     p
 }
 
-/// The cost optimum against CVXPY + Clarabel (tests/fixtures/objectives.json: the same
-/// program without ngdctl's margin δ = 1e-6 on λ and W, KKT-polished to 1e-13): on the
-/// bundled plant's cost cases at λ = 0.99 (four α, diagonal weights, a cross term) the
-/// objective agrees to 3e-5 relative (the margin moves it by 1.0e-5 where (L1) binds; 2.8e-5
-/// for Q = diag(1,1,10,10)) and K to 2e-5. The other plants and λ = 0.9 are not yet solved to
-/// a certified point by Clarabel on this program (the certificate refuses them, exit 7).
+/// The cost design of a fixture case with `solver` first.
+fn cost_case(c: &serde_json::Value, solver: ngd::SolverChoice) -> ngdctl::error::Result<NgdDesign> {
+    let p = fixture_plant(c);
+    let mut w = riccati::LqrWeights::new(mat(&c["Q"]), mat(&c["R"]));
+    w.n = Some(mat(&c["N"]));
+    let opts = ngd::DesignOptions {
+        objective: Objective::Cost(w),
+        solver,
+        ..Default::default()
+    };
+    let params = NgdParams::new(c["alpha"].as_f64().unwrap(), c["lambda"].as_f64().unwrap()).unwrap();
+    ngd::design(&p, params, &opts)
+}
+
+/// Issue 27's solver independence: for every cost case of tests/fixtures/objectives.json
+/// (the bundled plant at several α, λ and weights, with a cross term and with limits, the
+/// cart plant with and without its limits, the continuous QUBE discretised, random plants
+/// n = 2…16 with m = 1…3), the design with ngd-ipm first, the design with Clarabel first and
+/// CVXPY + Clarabel's KKT-polished optimum of the same program (the same margin δ) agree:
+/// J to TOL_J and K to TOL_K relative. Every design is certified (ngd::design errs otherwise).
+/// Measured: J within 2.7e-7 (1.7e-6 at λ = 0.9, where both solvers end AlmostSolved), K
+/// within 3.6e-4 (random n = 16; the cart plant 1.9e-4; 2.5e-5 on the bundled plant): the
+/// optimum is unique (the fixture's KKT Jacobian is nonsingular) but flat in K, so the
+/// solvers' 1e-8–1e-9 stopping tolerances fix K only to about 1e-4.
 #[test]
-fn cost_optima_match_cvxpy() {
+fn cost_optima_agree_across_solvers_and_with_cvxpy() {
+    const TOL_J: f64 = 2e-6;
+    const TOL_K: f64 = 5e-4;
     let fx = fixture("objectives.json");
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = [0.0f64; 4];
+    let mut count = 0;
     for c in fx["cases"].as_array().unwrap() {
-        if c["objective"] != "cost" || c["limits_active"] == true || c["lambda"] != 0.99 || c["plant"] != "qube_servo2"
-        {
+        if c["objective"] != "cost" {
             continue;
         }
-        let p = fixture_plant(c);
-        let mut w = riccati::LqrWeights::new(mat(&c["Q"]), mat(&c["R"]));
-        w.n = Some(mat(&c["N"]));
-        let alpha = c["alpha"].as_f64().unwrap();
-        let lambda = c["lambda"].as_f64().unwrap();
-        let opts = ngd::DesignOptions {
-            objective: Objective::Cost(w),
-            ..Default::default()
-        };
-        let d = match ngd::design(&p, NgdParams::new(alpha, lambda).unwrap(), &opts) {
-            Ok(d) => d,
-            Err(e) => panic!("{}: {e}", c["name"]),
-        };
-        let j = d.achieved.as_ref().unwrap().value;
-        let want = c["objective_value"].as_f64().unwrap();
-        let dk = rel(&d.k, &mat(&c["K"]));
-        println!("{}: J {j} vs {want} ({:.1e}), K {dk:.1e}", c["name"], close(j, want));
-        worst = (worst.0.max(close(j, want)), worst.1.max(dk));
+        count += 1;
+        let want_j = c["objective_value"].as_f64().unwrap();
+        let want_k = mat(&c["K"]);
+        for (slot, solver) in [(0, ngd::SolverChoice::Ipm), (2, ngd::SolverChoice::Clarabel)] {
+            let d = cost_case(c, solver).unwrap_or_else(|e| panic!("{} with {solver:?}: {e}", c["name"]));
+            let j = d.achieved.as_ref().unwrap().value;
+            let (dj, dk) = (close(j, want_j), rel(&d.k, &want_k));
+            println!(
+                "{} {solver:?}: J {j:.10} vs {want_j:.10} ({dj:.1e}), K {dk:.1e}, by {}",
+                c["name"],
+                d.attempts.last().unwrap().summary()
+            );
+            worst[slot] = worst[slot].max(dj);
+            worst[slot + 1] = worst[slot + 1].max(dk);
+        }
     }
-    println!("worst: J {:.1e}, K {:.1e}", worst.0, worst.1);
-    assert!(worst.0 < 3e-5 && worst.1 < 2e-5, "{worst:?}");
+    println!(
+        "{count} cases; worst ipm J {:.1e} K {:.1e}, clarabel J {:.1e} K {:.1e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+    assert!(count >= 16, "{count} cost cases");
+    assert!(worst[0] < TOL_J && worst[2] < TOL_J, "J: {worst:?}");
+    assert!(worst[1] < TOL_K && worst[3] < TOL_K, "K: {worst:?}");
 }

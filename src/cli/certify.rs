@@ -118,13 +118,13 @@ struct CertifyRun {
 impl CertifyRun {
     /// Checks α and λ, loads the plant, then reads the gain against the plant's m and n.
     fn from_args(args: CertifyArgs) -> Result<Self> {
-        let params = NgdParams::new(args.alpha, args.lambda)?;
+        let params = super::ngd_results::params(args.alpha, args.lambda)?;
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
         let mut k = read_gain(&args.gain, &plant)?;
         if args.gain_sign == GainSign::Minus {
             k = -k;
         }
-        let opts = options::design_options(args.solver, None, false, output.progress);
+        let opts = options::design_options(args.solver, None, false, output.progress, ngd::Objective::Feasible);
         Ok(CertifyRun {
             plant,
             gain_file: args.gain,

@@ -130,7 +130,7 @@ fn alphas(given: &[f64], lambda: f64) -> Result<Vec<NgdParams>> {
     let list: &[f64] = if given.is_empty() { &PAPER_ALPHAS } else { given };
     let mut out: Vec<NgdParams> = Vec::new();
     for &a in list {
-        let p = NgdParams::new(a, lambda)?;
+        let p = design::params(a, lambda)?;
         if out.iter().any(|q| q.alpha == a) {
             return Err(Error::Usage(format!("--alpha: {a} is given twice")));
         }
@@ -192,11 +192,11 @@ impl CompareRun {
             runs: args.runs,
             steps: output.steps,
         });
-        let mut opts = options::design_options(args.solver, None, false, output.progress);
-        opts.objective = match args.objective.name {
+        let objective = match args.objective.name {
             design::ObjectiveName::Cost => ngd::Objective::Cost(cost.clone()),
             name => design::objective(name, None, &plant)?,
         };
+        let opts = options::design_options(args.solver, None, false, output.progress, objective);
         Ok(CompareRun {
             plant,
             params,

@@ -97,7 +97,7 @@ impl DesignRun {
             Some(Lambda::Value(l)) => l,
             Some(Lambda::Min) | None => ngd::DEFAULT_LAMBDA,
         };
-        let params = NgdParams::new(args.alpha, lambda)?;
+        let params = results::params(args.alpha, lambda)?;
         let name = args.objective.name;
         let fastest = name == ObjectiveName::Fastest;
         if let (Some(Lambda::Min), ObjectiveName::Cost) = (args.lambda, name) {
@@ -124,13 +124,14 @@ impl DesignRun {
             (_, true) => Target::NoFastest,
             (_, false) => Target::At(params),
         };
-        let mut opts = options::design_options(
+        let objective = results::objective(name, args.cost.as_deref(), &plant)?;
+        let opts = options::design_options(
             args.solver,
             Some(args.formulation.unwrap_or(FormulationArg::Full)),
             args.verbose_solver,
             output.progress,
+            objective,
         );
-        opts.objective = results::objective(name, args.cost.as_deref(), &plant)?;
         Ok(DesignRun {
             plant,
             target,

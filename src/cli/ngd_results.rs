@@ -15,9 +15,12 @@ use clap::Args;
 #[derive(Debug, Clone, Copy, Args)]
 pub struct SolverArg {
     /// The conic solver tried first; the other one follows it in the retry sequence
-    /// (docs/solver.md). Every point is polished and certified the same way.
-    #[arg(long = "solver", value_enum, default_value_t = SolverName::Clarabel)]
-    pub name: SolverName,
+    /// (docs/solver.md). Every point is polished and certified the same way. [default:
+    /// clarabel for --objective feasible (the paper's point, which depends on the solver);
+    /// ipm for an objective program, whose optimum both solvers agree on: ngd-ipm reaches a
+    /// certified optimum where Clarabel's points fail the certificate (docs/solver.md)]
+    #[arg(long = "solver", value_enum)]
+    pub name: Option<SolverName>,
 }
 
 /// `--solver`: the command line's mirror of [`ngd::SolverChoice`].
@@ -29,12 +32,27 @@ pub enum SolverName {
     Ipm,
 }
 
-impl From<SolverArg> for ngd::SolverChoice {
-    fn from(s: SolverArg) -> Self {
-        match s.name {
-            SolverName::Clarabel => ngd::SolverChoice::Clarabel,
-            SolverName::Ipm => ngd::SolverChoice::Ipm,
+impl SolverArg {
+    /// The solver tried first for `objective`: the one given, else [`default_solver`].
+    pub fn choice(self, objective: &ngd::Objective) -> ngd::SolverChoice {
+        match self.name {
+            Some(SolverName::Clarabel) => ngd::SolverChoice::Clarabel,
+            Some(SolverName::Ipm) => ngd::SolverChoice::Ipm,
+            None => default_solver(objective),
         }
+    }
+}
+
+/// The solver tried first when `--solver` is not given: Clarabel for Theorem 1 alone (its
+/// point is the paper's and CVXPY's, and tests/design_oracle.rs checks it), ngd-ipm for an
+/// objective program. Measured (docs/solver.md, "Objectives"): on the bundled cost program
+/// both reach the same optimum (J within 8e-8) in about the same time (7–9 ms), while on the
+/// cart plant and at λ = 0.9 only ngd-ipm's point certifies (Clarabel's stop with ρ above
+/// √λ), and ngd-ipm is the faster solver from n ≈ 16 on.
+pub fn default_solver(objective: &ngd::Objective) -> ngd::SolverChoice {
+    match objective.is_optimum() {
+        true => ngd::SolverChoice::Ipm,
+        false => ngd::SolverChoice::Clarabel,
     }
 }
 
@@ -112,6 +130,14 @@ impl ObjectiveName {
             ObjectiveName::Fastest => "fastest",
         }
     }
+}
+
+/// [`NgdParams::new`] with its errors naming the command's flags (`--alpha: …`).
+pub fn params(alpha: f64, lambda: f64) -> crate::error::Result<NgdParams> {
+    NgdParams::new(alpha, lambda).map_err(|e| match e {
+        crate::error::Error::Usage(m) => crate::error::Error::Usage(format!("--{m}")),
+        other => other,
+    })
 }
 
 /// Weights of the cost objective (and compare's cost metric) when `--cost` is not given.

@@ -87,13 +87,15 @@ pub fn design_options(
     formulation: Option<FormulationArg>,
     verbose: bool,
     progress: bool,
+    objective: ngd::Objective,
 ) -> ngd::DesignOptions {
     let default = ngd::DesignOptions::default();
     ngd::DesignOptions {
         verbose,
         formulation: formulation.map_or(default.formulation, Into::into),
-        solver: solver.into(),
+        solver: solver.choice(&objective),
         progress,
+        objective,
         ..default
     }
 }

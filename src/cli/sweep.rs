@@ -39,6 +39,11 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub solver: super::ngd_results::SolverArg,
     #[command(flatten)]
+    pub objective: super::ngd_results::ObjectiveArg,
+    /// Weights of `--objective cost`, as for `design` [default: Q=I,R=I].
+    #[arg(long, value_name = "SPEC", allow_negative_numbers = true)]
+    pub cost: Option<String>,
+    #[command(flatten)]
     pub limits: super::limit_args::LimitArgs,
 }
 
@@ -112,12 +117,19 @@ impl SweepRun {
         // The grid's values are finite and > 0, so this is where a bad λ is refused.
         let grid = alphas
             .iter()
-            .map(|&alpha| NgdParams::new(alpha, args.lambda))
+            .map(|&alpha| super::ngd_results::params(alpha, args.lambda))
             .collect::<Result<Vec<_>>>()?;
         let bar = std::io::stderr().is_terminal() && !args.common.quiet;
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
         // The bar counts points; the per-solve progress of `design` stays off in a sweep.
-        let opts = options::design_options(args.solver, Some(args.formulation), false, false);
+        use super::ngd_results::{objective, ObjectiveName};
+        if args.objective.name == ObjectiveName::Fastest {
+            return Err(Error::Usage(
+                "--objective fastest: a sweep designs at one λ per α; ask for the smallest λ with `ngdctl design --objective fastest`".into(),
+            ));
+        }
+        let objective = objective(args.objective.name, args.cost.as_deref(), &plant)?;
+        let opts = options::design_options(args.solver, Some(args.formulation), false, false, objective);
         Ok(SweepRun {
             plant,
             grid,

@@ -174,6 +174,10 @@ pub struct IpmStep {
     pub static_reg: f64,
     /// ngd-ipm's `max_iter`.
     pub max_iter: u32,
+    /// ngd-ipm's `eps_rel_objective`: Solved for an objective program needs the duality gap
+    /// below this fraction of the objective (1e-9 and below end AlmostSolved on the bundled
+    /// cost program).
+    pub eps_rel_objective: f64,
 }
 
 /// A solver-free step: a point built from a gain by docs/theory.md (c)'s construction.
@@ -231,11 +235,11 @@ impl Step {
     }
     /// Whether the step can solve the program of `objective`: every step solves Theorem 1
     /// alone; the objective programs are solved by Clarabel on the plant's own data and by
-    /// ngd-ipm (a construction builds no optimum).
+    /// ngd-ipm (which balances its data itself); a construction builds no optimum.
     pub fn supports(&self, objective: &super::Objective) -> bool {
         match self {
             Step::Clarabel(c) => !objective.is_optimum() || !c.balanced,
-            Step::Ipm(_) => !objective.is_optimum(),
+            Step::Ipm(_) => true,
             Step::Construction(_) => !objective.is_optimum(),
         }
     }
@@ -332,6 +336,7 @@ pub fn retry_sequence(first: SolverChoice) -> Vec<Step> {
         label: "ipm".to_string(),
         static_reg: defaults.static_reg,
         max_iter: defaults.max_iter,
+        eps_rel_objective: defaults.eps_rel_objective,
     });
     let clarabel = [
         clarabel("faer", Kkt::Faer, 1e-8, 200, false, true),

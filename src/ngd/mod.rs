@@ -59,16 +59,15 @@ pub struct NgdParams {
 pub const DEFAULT_LAMBDA: f64 = 0.99;
 
 impl NgdParams {
-    /// Checks α > 0 finite and 0 < λ < 1.
+    /// Checks α > 0 finite and 0 < λ < 1. The errors name the parameter (`alpha: …`,
+    /// `lambda: …`), not a command-line flag: the CLI adds its `--`.
     pub fn new(alpha: f64, lambda: f64) -> Result<Self> {
         if !alpha.is_finite() || alpha <= 0.0 {
-            return Err(Error::Usage(format!(
-                "--alpha: must be a finite number > 0, got {alpha}"
-            )));
+            return Err(Error::Usage(format!("alpha: must be a finite number > 0, got {alpha}")));
         }
         if !lambda.is_finite() || lambda <= 0.0 || lambda >= 1.0 {
             return Err(Error::Usage(format!(
-                "--lambda: must be in the open interval (0, 1), got {lambda}"
+                "lambda: must be in the open interval (0, 1), got {lambda}"
             )));
         }
         Ok(NgdParams { alpha, lambda })
@@ -252,7 +251,7 @@ pub(crate) fn solve_refined(
 pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
     if k.shape() != (plant.m(), plant.n()) {
         return Err(Error::Usage(format!(
-            "--gain: K is {}x{}, the plant needs {}x{} (m x n)",
+            "gain K is {}x{}, the plant needs {}x{} (m x n)",
             k.nrows(),
             k.ncols(),
             plant.m(),

@@ -205,19 +205,37 @@ pub fn solve_ipm(
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> (Attempt, Option<Variables>) {
     let t0 = Instant::now();
+    // ngd-ipm poses an objective program exactly; ngdctl's carries the margin δ of
+    // sdp::OBJECTIVE_MARGIN, so it is handed λ(1 − δ) and (1 + δ)W: (L1) and (C) then match
+    // sdp::build_objective's rows exactly, and Σ − (1 + δ)W ⪰ 0 becomes Σ − (1 + δ)²W ⪰ 0,
+    // 1e-12 tighter.
+    let optimum = opts.objective.is_optimum();
+    let (lambda, w) = match optimum {
+        true => (
+            params.lambda * (1.0 - sdp::OBJECTIVE_MARGIN),
+            &plant.w * (1.0 + sdp::OBJECTIVE_MARGIN),
+        ),
+        false => (params.lambda, plant.w.clone()),
+    };
     let problem = ngd_ipm::Problem {
         a: plant.a.clone(),
         b: plant.b.clone(),
-        w: plant.w.clone(),
+        w,
         alpha: params.alpha,
-        lambda: params.lambda,
+        lambda,
         fixed_gain: fixed_gain.cloned(),
+        objective: match opts.objective.rows(plant) {
+            None => ngd_ipm::Objective::Feasible,
+            Some(sdp::ObjectiveRows::Cost { q, r, n }) => ngd_ipm::Objective::Cost { q, r, n },
+            Some(sdp::ObjectiveRows::Effort { .. }) => ngd_ipm::Objective::Effort,
+        },
         formulation: match opts.formulation {
             sdp::Formulation::Full => ngd_ipm::Formulation::Full,
             sdp::Formulation::Reduced => ngd_ipm::Formulation::Reduced,
         },
-        // The same constraints as sdp::LimitRows::of: none unless a limit is finite.
-        limits: match plant.limits.is_active() {
+        // The same constraints as sdp::LimitRows::of: none unless a limit is finite (the
+        // effort objective always has its x0 rows).
+        limits: match plant.limits.is_active() || opts.objective == super::Objective::Effort {
             true => ngd_ipm::Limits {
                 inputs: plant.limits.inputs.clone(),
                 states: plant.limits.states.clone(),
@@ -229,6 +247,7 @@ pub fn solve_ipm(
     let settings = ngd_ipm::Settings {
         max_iter: opts.ipm_max_iter.unwrap_or(cfg.max_iter),
         static_reg: cfg.static_reg,
+        eps_rel_objective: cfg.eps_rel_objective,
         ..ngd_ipm::Settings::default()
     };
     let progress = Progress::new(opts.progress, "ngd-ipm", &cfg.label);
@@ -247,7 +266,8 @@ pub fn solve_ipm(
         None => sdp::complete_reduced(p.y, p.f, p.sigma, &plant.w, params.alpha),
     });
     let failure = sol.message.filter(|_| point.is_none());
-    let attempt = Attempt::of_solver_step(&Step::Ipm(cfg.clone()), status, sol.iterations, t0, failure, None);
+    let mut attempt = Attempt::of_solver_step(&Step::Ipm(cfg.clone()), status, sol.iterations, t0, failure, None);
+    attempt.objective_value = sol.objective_value.filter(|_| optimum && point.is_some());
     (attempt, point)
 }
 
@@ -268,7 +288,8 @@ pub struct Walk {
 /// data (ngd-ipm's, which balances itself, or data that balancing leaves unchanged) ends
 /// the walk; Clarabel's on unbalanced data only skips to the balanced steps, because
 /// Clarabel reports it for feasible but badly scaled plants (docs/solver.md).
-/// AlmostPrimalInfeasible ends nothing.
+/// AlmostPrimalInfeasible ends nothing. For an objective program a certified point whose
+/// status is not Solved is kept and used only when no later step reaches Solved.
 pub fn walk(
     plant: &Plant,
     params: NgdParams,
@@ -284,6 +305,9 @@ pub fn walk(
         certificate_failure: None,
     };
     let mut infeasible = false;
+    // An optimum at reduced accuracy (AlmostSolved) is not yet the optimum to the stated
+    // tolerance: it is kept, and used only when no later step reaches Solved.
+    let mut reduced: Option<(Attempt, NgdDesign)> = None;
     for step in steps {
         if step.balanced() && balance.is_identity() || infeasible && !step.on_balanced_data() {
             continue;
@@ -296,6 +320,11 @@ pub fn walk(
                     let value = attempt.objective_value.unwrap_or(f64::NAN);
                     d.achieved = super::objective::achieved(plant, &opts.objective, &d, value)?;
                     attempt.certified = Some(true);
+                    if opts.objective.is_optimum() && attempt.status != Status::Solved {
+                        reduced.get_or_insert((attempt.clone(), d));
+                        out.attempts.push(attempt);
+                        continue;
+                    }
                     out.attempts.push(attempt);
                     out.design = Some(d);
                     return Ok(out);
@@ -313,6 +342,15 @@ pub fn walk(
         if infeasible && (step.on_balanced_data() || balance.is_identity()) {
             break;
         }
+    }
+    if let Some((mut attempt, d)) = reduced {
+        // Listed again last, as the attempt the design comes from.
+        attempt.failure = Some(format!(
+            "{}: no step reached Solved, so this reduced-accuracy optimum is the design",
+            attempt.status
+        ));
+        out.attempts.push(attempt);
+        out.design = Some(d);
     }
     Ok(out)
 }

@@ -157,7 +157,6 @@ def test_not_stabilizable_is_exit_4():
     assert info.value.exit_code == 4
 
 
-@pytest.mark.xfail(strict=True, reason="src/ngd/mod.rs NgdParams::new names the CLI flag --alpha (fixed there)")
 def test_design_messages_name_no_cli_flag(qube):
     with pytest.raises(ngdctl.UsageError) as info:
         ngdctl.design(qube.A, qube.B, 1e-4, -1.0)

@@ -172,7 +172,7 @@ def test_bad_scalars_and_signs(qube):
     points = ngdctl.sweep(qube.A, qube.B, 1e-4, [0.01, np.inf])
     assert [p.status for p in points] == ["certified", "failed"]
     assert isinstance(points[1].error, ngdctl.UsageError)
-    with pytest.raises(ngdctl.UsageError, match="--alpha: must be a finite number > 0, got NaN"):
+    with pytest.raises(ngdctl.UsageError, match="^alpha: must be a finite number > 0, got NaN"):
         ngdctl.design(qube.A, qube.B, 1e-4, np.nan)
 
 
