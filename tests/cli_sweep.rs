@@ -149,10 +149,12 @@ fn certify_accepts_an_ngd_gain_at_another_alpha_and_rejects_complex_lqr() {
             "c4",
         ],
     );
-    assert_ne!(
+    // Exit 9 exactly: not representable. (assert_ne!(code, Some(0)) also passed on a panic.)
+    assert_eq!(
         o.status.code(),
-        Some(0),
-        "the un-negated MATLAB gain destabilises the plant"
+        Some(9),
+        "the un-negated MATLAB gain destabilises the plant: {}",
+        text(&o).1
     );
 
     std::fs::write(d.join("bad.csv"), "theta,delta,theta_dot,delta_dot\n1,2,x,4\n").unwrap();

@@ -2,8 +2,8 @@
 //! run for 0.5 s (solver, step label, iteration, residuals, gap, elapsed time), for
 //! Clarabel's and ngd-ipm's steps and the relaxation solves of `--lambda min`; never on
 //! stdout, never on a non-terminal stderr, not with --quiet or --format json. The terminal
-//! runs use util-linux `script` for a pseudo-terminal, with stdout redirected to a file, and
-//! are skipped (with a note) where `script` is absent.
+//! runs use util-linux `script` for a pseudo-terminal, with stdout redirected to a file; a
+//! machine without it fails them (Debian's bsdutils, which .ci/run installs).
 
 use crate::common::*;
 use std::io::Read;
@@ -22,17 +22,18 @@ fn bench_plant(n: usize) -> String {
         .to_string()
 }
 
-/// A scratch folder for a terminal run, or None (with a note) where util-linux `script`
-/// is not installed.
-fn terminal_dir() -> Option<tempfile::TempDir> {
+/// A scratch folder for a terminal run; panics where util-linux `script` is missing (a
+/// test that needs a tool fails without it, it does not skip).
+fn terminal_dir() -> tempfile::TempDir {
     let has_script = Command::new("script")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    if !has_script {
-        eprintln!("skipped: util-linux `script` is not installed");
-    }
-    has_script.then(|| tempfile::tempdir().unwrap())
+    assert!(
+        has_script,
+        "util-linux `script` is needed for the terminal tests: apt-get install bsdutils"
+    );
+    tempfile::tempdir().unwrap()
 }
 
 /// The text a terminal received (stderr; stdout went to `stdout`), and the exit status
@@ -154,7 +155,7 @@ fn a_pipe_gets_no_progress() {
 /// the same as off a terminal, apart from the solver's timing line.
 #[test]
 fn a_terminal_shows_clarabels_step_iteration_and_residuals() {
-    let Some(dir) = terminal_dir() else { return };
+    let dir = terminal_dir();
     let plant = bench_plant(16);
     let args = ["design", plant.as_str(), "--alpha", "0.01", "--out", "r"];
     let pty = run_on_terminal(dir.path(), &args, None);
@@ -179,7 +180,7 @@ fn a_terminal_shows_clarabels_step_iteration_and_residuals() {
 /// the line was due).
 #[test]
 fn a_terminal_shows_ngd_ipms_progress() {
-    let Some(dir) = terminal_dir() else { return };
+    let dir = terminal_dir();
     let plant = bench_plant(32);
     let args = [
         "design", &plant, "--alpha", "0.01", "--solver", "ipm", "--u-max", "0.366", "--out", "r",
@@ -198,7 +199,7 @@ fn a_terminal_shows_ngd_ipms_progress() {
 /// seen: the bisection takes minutes at n = 16).
 #[test]
 fn a_terminal_shows_the_relaxation_solves_of_lambda_min() {
-    let Some(dir) = terminal_dir() else { return };
+    let dir = terminal_dir();
     let plant = bench_plant(16);
     let args = [
         "design", &plant, "--alpha", "0.01", "--u-max", "1", "--lambda", "min", "--out", "r",
@@ -212,7 +213,7 @@ fn a_terminal_shows_the_relaxation_solves_of_lambda_min() {
 /// --quiet and --format json draw nothing, even on a terminal.
 #[test]
 fn quiet_and_json_draw_nothing_on_a_terminal() {
-    let Some(dir) = terminal_dir() else { return };
+    let dir = terminal_dir();
     let plant = bench_plant(16);
     for (flag, out) in [("--quiet", "q"), ("--format=json", "j")] {
         let pty = run_on_terminal(

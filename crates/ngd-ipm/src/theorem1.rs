@@ -21,7 +21,7 @@ pub enum Formulation {
     #[default]
     Full,
     /// Σ eliminated, M dropped: [[λY, Z], [Z, Y]] ⪰ 0 and Σ − W ⪰ 0 (M rebuilt afterwards by
-    /// the caller, e.g. `ngdctl::ngd::sdp::rebuild_m`).
+    /// the caller, e.g. `ngdctl::ngd::sdp::complete_reduced`).
     Reduced,
 }
 
