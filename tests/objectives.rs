@@ -104,7 +104,9 @@ fn effort_design_guarantees_its_peak_and_the_response_stays_below_it() {
     // Independently: x0ᵀ Y⁻¹ x0 ≤ 1 and √(x0ᵀPx0 · kYkᵀ) is the reported peak.
     let x0 = &p.x0[0];
     let c = (x0.transpose() * d.y.clone().try_inverse().unwrap() * x0)[(0, 0)];
-    assert!(c <= 1.0 + 1e-9, "x0' P x0 = {c}");
+    // (X0) binds at the optimum: 1 + 5e-9 on the written numbers, which the reported peak
+    // includes (it is computed with c, not with 1).
+    assert!(c <= 1.0 + 1e-7, "x0' P x0 = {c}");
     let peak = (c * (&d.k * &d.y * d.k.transpose())[(0, 0)]).sqrt();
     assert!(close(peak, e.guaranteed_peak[0]) < 1e-9);
 }
@@ -202,7 +204,7 @@ fn bad_objective_combinations_are_one_line_usage_errors() {
             "--formulation: applies to --objective feasible only",
         ),
         (&["--objective", "cost", "--cost", "Q=abc"], "--cost"),
-        (&["--objective", "effort"], "invalid value 'effort' for '--objective"),
+        (&["--objective", "best"], "invalid value 'best' for '--objective"),
     ];
     for (extra, want) in cases {
         let mut args = vec!["design", "--alpha", "0.018"];
@@ -305,4 +307,59 @@ fn cost_optima_agree_across_solvers_and_with_cvxpy() {
     assert!(count >= 16, "{count} cost cases");
     assert!(worst[0] < TOL_J && worst[2] < TOL_J, "J: {worst:?}");
     assert!(worst[1] < TOL_K && worst[3] < TOL_K, "K: {worst:?}");
+}
+
+/// The effort objective with its tie-break (docs/theory.md (f): τ₀ = min tr(W⁻¹Y), then min γ
+/// with tr(W⁻¹Y) ≤ 10τ₀) against CVXPY + Clarabel's KKT-polished optimum of the same two
+/// stages (tests/fixtures/objectives.json, `tie_break`): every effort case whose optimum the
+/// fixture certifies unique. Measured: γ within 5.6e-7 and K within 8.2e-6, except
+/// qube_effort_u10_lambda0.95 (γ 3.9e-5, K 2.9e-5), whose CVXPY reference ended at reduced
+/// accuracy.
+#[test]
+fn effort_optima_match_cvxpy_with_the_tie_break() {
+    const TOL_G: f64 = 5e-5;
+    const TOL_K: f64 = 1e-4;
+    let fx = fixture("objectives.json");
+    let (mut count, mut worst, mut refused) = (0, (0.0f64, 0.0f64), Vec::<String>::new());
+    for c in fx["cases"].as_array().unwrap() {
+        if c["objective"] != "effort" || c["unique_certified"] != true {
+            continue;
+        }
+        count += 1;
+        let p = fixture_plant(c);
+        let params = NgdParams::new(c["alpha"].as_f64().unwrap(), c["lambda"].as_f64().unwrap()).unwrap();
+        let opts = ngd::DesignOptions {
+            objective: Objective::Effort,
+            ..Default::default()
+        };
+        let d = match ngd::design(&p, params, &opts) {
+            Ok(d) => d,
+            Err(e) => {
+                println!("{}: {e}", c["name"]);
+                refused.push(c["name"].as_str().unwrap().to_string());
+                continue;
+            }
+        };
+        let a = d.achieved.as_ref().unwrap();
+        let (dg, dk) = (
+            close(a.solver_value, c["objective_value"].as_f64().unwrap()),
+            rel(&d.k, &mat(&c["K"])),
+        );
+        let e = a.effort.as_ref().unwrap();
+        assert!(
+            e.spread <= e.spread_cap * (1.0 + 1e-6),
+            "{}: {} > {}",
+            c["name"],
+            e.spread,
+            e.spread_cap
+        );
+        println!("{}: gamma {} ({dg:.1e}), K {dk:.1e}", c["name"], a.solver_value);
+        worst = (worst.0.max(dg), worst.1.max(dk));
+    }
+    println!("{count} cases; worst gamma {:.1e}, K {:.1e}", worst.0, worst.1);
+    assert!(count >= 7, "{count} effort cases");
+    // The one case refused (exit 7, never an uncertified gain): (LW) binds at its optimum and
+    // the polished point's Σ − W is 9e-8 short of the M completion (docs/theory.md (f)).
+    assert_eq!(refused, ["random_n3_m2_effort"], "refused");
+    assert!(worst.0 < TOL_G && worst.1 < TOL_K, "{worst:?}");
 }

@@ -74,6 +74,7 @@ fn every_json_key_is_documented_in_outputs_md() {
         ],
         vec!["design", "--alpha", "0.018", "--x-max", "10", "--out", "dx"],
         vec!["design", "--alpha", "0.018", "--objective", "cost", "--out", "dc"],
+        vec!["design", "--alpha", "0.018", "--objective", "effort", "--out", "de"],
         vec!["certify", "--gain", "d/gain.csv", "--alpha", "0.018", "--out", "c"],
         vec![
             "lqr",

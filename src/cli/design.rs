@@ -100,7 +100,7 @@ impl DesignRun {
         let params = results::params(args.alpha, lambda)?;
         let name = args.objective.name;
         let fastest = name == ObjectiveName::Fastest;
-        if let (Some(Lambda::Min), ObjectiveName::Cost) = (args.lambda, name) {
+        if let (Some(Lambda::Min), ObjectiveName::Cost | ObjectiveName::Effort) = (args.lambda, name) {
             return Err(crate::error::Error::Usage(format!(
                 "--lambda min asks for the fastest design, which is --objective fastest, not {}",
                 name.as_str()

@@ -88,8 +88,10 @@ pub struct ObjectiveArg {
     /// What the design answers (docs/theory.md (f)): `feasible`, Theorem 1 alone (the paper's
     /// program: whichever feasible point the solver reaches, so it depends on the solver);
     /// `cost`, the smallest guaranteed stationary cost E[x'Qx + 2x'Nu + u'Ru] under --cost
-    /// (an optimum, the same from every solver); `fastest`, the smallest λ under the limits
-    /// (as --lambda min; without limits there is no finite answer).
+    /// (an optimum, the same from every solver); `effort`, the smallest guaranteed peak of
+    /// every input over the x0 set, in units of its limit, among designs whose invariant
+    /// ellipsoid is at most 10 times the smallest (tr(W⁻¹Y)); `fastest`, the smallest λ under
+    /// the limits (as --lambda min; without limits there is no finite answer).
     #[arg(long = "objective", id = "objective", value_enum, default_value_t = ObjectiveName::Feasible)]
     pub name: ObjectiveName,
 }
@@ -101,6 +103,8 @@ pub enum ObjectiveName {
     Feasible,
     /// The smallest guaranteed stationary cost under --cost.
     Cost,
+    /// The smallest guaranteed peak input over the x0 set (with the tr(W⁻¹Y) cap).
+    Effort,
     /// The smallest λ under the limits.
     Fastest,
 }
@@ -117,6 +121,7 @@ pub fn objective(name: ObjectiveName, cost: Option<&str>, plant: &Plant) -> crat
     }
     Ok(match name {
         ObjectiveName::Feasible | ObjectiveName::Fastest => ngd::Objective::Feasible,
+        ObjectiveName::Effort => ngd::Objective::Effort,
         ObjectiveName::Cost => ngd::Objective::Cost(cost_weights(cost.unwrap_or(DEFAULT_COST), plant)?),
     })
 }
@@ -127,6 +132,7 @@ impl ObjectiveName {
         match self {
             ObjectiveName::Feasible => "feasible",
             ObjectiveName::Cost => "cost",
+            ObjectiveName::Effort => "effort",
             ObjectiveName::Fastest => "fastest",
         }
     }

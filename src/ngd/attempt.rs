@@ -234,12 +234,13 @@ impl Step {
         }
     }
     /// Whether the step can solve the program of `objective`: every step solves Theorem 1
-    /// alone; the objective programs are solved by Clarabel on the plant's own data and by
-    /// ngd-ipm (which balances its data itself); a construction builds no optimum.
+    /// alone; the objective programs are solved by Clarabel on the plant's own data, and the
+    /// cost program also by ngd-ipm (which balances its data itself; it has no rows for the
+    /// effort tie-break's tr(W⁻¹Y)); a construction builds no optimum.
     pub fn supports(&self, objective: &super::Objective) -> bool {
         match self {
             Step::Clarabel(c) => !objective.is_optimum() || !c.balanced,
-            Step::Ipm(_) => true,
+            Step::Ipm(_) => matches!(objective, super::Objective::Feasible | super::Objective::Cost(_)),
             Step::Construction(_) => !objective.is_optimum(),
         }
     }

@@ -7,7 +7,7 @@
 //! ```
 //!
 //! then K = F Y⁻¹ (u = K x), P = Y⁻¹ and A + BK = I − 2αΣP. Solved with Clarabel, then
-//! certified by [`certificate::certify`].
+//! certified by [`certify`] (polish, then [`certificate::evaluate_with_limits`]).
 
 pub mod attempt;
 pub mod certificate;
@@ -195,6 +195,9 @@ impl DesignOptions {
 /// infeasible problem's error names the limit whose removal restores feasibility
 /// ([`limited::explain_infeasible`]).
 pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
+    if opts.objective == Objective::Effort {
+        return effort_design(plant, params, opts);
+    }
     match solve_refined(plant, params, opts, None) {
         Err(e @ (Error::Infeasible(_) | Error::SolverFailed(_) | Error::CertificateFailed(_)))
             if plant.limits.is_active() =>
@@ -209,6 +212,29 @@ pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<
         }
         other => other,
     }
+}
+
+/// [`Objective::Effort`] in its two stages: τ₀ = min tr(W⁻¹Y) ([`Objective::Spread`]), then
+/// min γ with tr(W⁻¹Y) ≤ [`objective::EFFORT_SPREAD`]·τ₀ ([`Objective::EffortWithin`]). The
+/// design lists both stages' attempts.
+fn effort_design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
+    let stage = |objective| {
+        design(
+            plant,
+            params,
+            &DesignOptions {
+                objective,
+                ..opts.clone()
+            },
+        )
+    };
+    let spread = stage(Objective::Spread)?;
+    let tau0 = objective::spread(plant, &spread.y);
+    let mut d = stage(Objective::EffortWithin(objective::EFFORT_SPREAD * tau0))?;
+    let mut attempts = spread.attempts;
+    attempts.append(&mut d.attempts);
+    d.attempts = attempts;
+    Ok(d)
 }
 
 /// [`synthesize`]; when that finds no certified solver point with iterative refinement off

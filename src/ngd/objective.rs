@@ -27,13 +27,25 @@ pub enum Objective {
     /// X ⪰ F Y⁻¹ Fᵀ.
     Cost(LqrWeights),
     /// The smallest guaranteed peak of every input over the x0 set, in units of its limit
-    /// (1 for an unlimited input): min γ with x0ᵀY⁻¹x0 ≤ 1 and f_i Y⁻¹ f_iᵀ ≤ γ s_i².
-    /// Library only, not on the command line: without state limits the infimum is in
-    /// general not attained (Y grows along a stable mode the gain leaves alone, and γ falls
-    /// with it: tools/README.md, "objectives"), so the point is solver-dependent until the
-    /// tie-break measured there (a cap tr(W⁻¹Y) ≤ 10·min tr(W⁻¹Y)) is built.
+    /// (1 for an unlimited input): min γ with x0ᵀY⁻¹x0 ≤ 1 and f_i Y⁻¹ f_iᵀ ≤ γ s_i², among
+    /// the designs whose invariant ellipsoid is at most [`EFFORT_SPREAD`] times the smallest
+    /// one in W⁻¹ units: tr(W⁻¹Y) ≤ ρ·τ₀, τ₀ = min tr(W⁻¹Y) ([`Objective::Spread`]). Without
+    /// the cap the infimum is in general not attained (Y grows along a stable mode the gain
+    /// leaves alone and γ falls with it, docs/theory.md (f)). Solved in two stages by
+    /// [`super::design`]: [`Objective::Spread`], then [`Objective::EffortWithin`].
     Effort,
+    /// The effort tie-break's first stage: min tr(W⁻¹Y) under Theorem 1, the limits and the
+    /// x0 rows (the smallest invariant ellipsoid holding the x0 set, in W⁻¹ units).
+    Spread,
+    /// The effort program with tr(W⁻¹Y) ≤ the given cap (its second stage).
+    EffortWithin(f64),
 }
+
+/// ρ of [`Objective::Effort`]'s cap tr(W⁻¹Y) ≤ ρ·τ₀. Measured with CVXPY on the bundled
+/// plant (tools/README.md): ρ = 2, 3, 10, 30, 100, 1000 give γ = 3.805, 2.425, 1.847, 1.774,
+/// 1.752, 1.7445 (the uncapped infimum about 1.744), each reproducible to 1e-12; larger ρ is
+/// closer to the infimum but worse conditioned.
+pub const EFFORT_SPREAD: f64 = 10.0;
 
 impl Objective {
     /// Its name, as `--objective` spells it.
@@ -41,7 +53,8 @@ impl Objective {
         match self {
             Objective::Feasible => "feasible",
             Objective::Cost(_) => "cost",
-            Objective::Effort => "effort",
+            Objective::Effort | Objective::EffortWithin(_) => "effort",
+            Objective::Spread => "spread",
         }
     }
 
@@ -61,7 +74,13 @@ impl Objective {
             }),
             Objective::Effort => Some(ObjectiveRows::Effort {
                 scales: input_scales(plant),
+                cap: None,
             }),
+            Objective::EffortWithin(cap) => Some(ObjectiveRows::Effort {
+                scales: input_scales(plant),
+                cap: Some((w_inv(plant), *cap)),
+            }),
+            Objective::Spread => Some(ObjectiveRows::Spread { w_inv: w_inv(plant) }),
         }
     }
 
@@ -70,13 +89,24 @@ impl Objective {
     pub fn limit_rows(&self, plant: &Plant) -> Option<LimitRows> {
         match (self, LimitRows::of(plant)) {
             (_, Some(l)) => Some(l),
-            (Objective::Effort, None) => Some(LimitRows {
+            (Objective::Effort | Objective::EffortWithin(_) | Objective::Spread, None) => Some(LimitRows {
                 x0: plant.x0.iter().map(|x| (1.0, x.clone())).collect(),
                 ..LimitRows::default()
             }),
             (_, None) => None,
         }
     }
+}
+
+/// W⁻¹ (W ≻ 0 by the plant's validation), symmetrised.
+fn w_inv(plant: &Plant) -> DMatrix<f64> {
+    let inv = nalgebra::Cholesky::new(plant.w.clone()).map_or_else(|| plant.w.clone(), |c| c.inverse());
+    crate::linalg::symmetrize(&inv)
+}
+
+/// tr(W⁻¹Y) at a design.
+pub fn spread(plant: &Plant, y: &DMatrix<f64>) -> f64 {
+    (w_inv(plant) * y).trace()
 }
 
 /// s_i per input: the input limit where finite, else 1.
@@ -131,6 +161,10 @@ pub struct EffortAchieved {
     pub guaranteed_peak: Vec<f64>,
     /// The scale s_i of each input (its limit, or 1).
     pub scales: Vec<f64>,
+    /// tr(W⁻¹Y) at the written point.
+    pub spread: f64,
+    /// The tie-break's cap ρ·τ₀ on tr(W⁻¹Y) ([`EFFORT_SPREAD`]).
+    pub spread_cap: f64,
 }
 
 /// [`Achieved`] for `objective` at a certified design, with the solver's optimum.
@@ -147,7 +181,14 @@ pub fn achieved(plant: &Plant, objective: &Objective, d: &NgdDesign, solver_valu
                 effort: None,
             })
         }
-        Objective::Effort => {
+        Objective::Spread => Some(Achieved {
+            objective: objective.name(),
+            solver_value,
+            value: spread(plant, &d.y),
+            cost: None,
+            effort: None,
+        }),
+        Objective::Effort | Objective::EffortWithin(_) => {
             let scales = input_scales(plant);
             let reach = plant
                 .x0
@@ -173,6 +214,11 @@ pub fn achieved(plant: &Plant, objective: &Objective, d: &NgdDesign, solver_valu
                 effort: Some(EffortAchieved {
                     guaranteed_peak: peaks,
                     scales,
+                    spread: spread(plant, &d.y),
+                    spread_cap: match objective {
+                        Objective::EffortWithin(cap) => *cap,
+                        _ => f64::INFINITY,
+                    },
                 }),
             })
         }

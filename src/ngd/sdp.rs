@@ -383,10 +383,18 @@ pub enum ObjectiveRows {
         n: DMatrix<f64>,
     },
     /// `effort`: (G) [[γ, f_i/s_i], [f_iᵀ/s_i, Y]] ⪰ 0 for every input i with γ one
-    /// variable after the layout's; minimise γ. The limits passed with it include the x0 rows.
+    /// variable after the layout's, and tr(W⁻¹Y) ≤ cap when a cap is given; minimise γ. The
+    /// limits passed with it include the x0 rows.
     Effort {
         /// s_i > 0 per input: the input limit where finite, else 1.
         scales: Vec<f64>,
+        /// (W⁻¹, cap): the row tr(W⁻¹Y) ≤ cap.
+        cap: Option<(DMatrix<f64>, f64)>,
+    },
+    /// The effort tie-break's first stage: minimise tr(W⁻¹Y) (no rows of its own).
+    Spread {
+        /// W⁻¹.
+        w_inv: DMatrix<f64>,
     },
 }
 
@@ -396,6 +404,7 @@ impl ObjectiveRows {
         match self {
             ObjectiveRows::Cost { .. } => m * (m + 1) / 2,
             ObjectiveRows::Effort { .. } => 1,
+            ObjectiveRows::Spread { .. } => 0,
         }
     }
 }
@@ -497,10 +506,10 @@ fn push_objective(
                 (false, false) => y(r_ - m, c - m),
             });
             cones.push(SupportedConeT::PSDTriangleConeT(m + n));
+            for (k, v) in trace_terms(lay, qw) {
+                q[k] += v;
+            }
             for j in 0..n {
-                for i in 0..=j {
-                    q[lay.sym(Sym::Y, i, j)] += sym_weight(i, j, qw[(i, j)]);
-                }
                 for l in 0..m {
                     // 2 tr(N F) = 2 Σ_jl N_jl F_lj.
                     q[lay.f(l, j)] += 2.0 * nw[(j, l)];
@@ -512,7 +521,7 @@ fn push_objective(
                 }
             }
         }
-        ObjectiveRows::Effort { scales } => {
+        ObjectiveRows::Effort { scales, cap } => {
             for (i, s) in scales.iter().enumerate() {
                 rows.push_psd(n + 1, |r_, c| match (r_, c) {
                     (0, 0) => (vec![(base, 1.0)], 0.0),
@@ -521,9 +530,33 @@ fn push_objective(
                 });
                 cones.push(SupportedConeT::PSDTriangleConeT(n + 1));
             }
+            if let Some((w_inv, cap)) = cap {
+                // s = 1 − tr(W⁻¹Y)/cap ≥ 0 (a row of order one).
+                let t = trace_terms(lay, w_inv).into_iter().map(|(k, v)| (k, v / cap));
+                rows.push_row(t, 1.0);
+                cones.push(SupportedConeT::NonnegativeConeT(1));
+            }
             q[base] = 1.0;
         }
+        ObjectiveRows::Spread { w_inv } => {
+            // tr(W⁻¹Y)/max diag(W⁻¹): the same minimiser, an objective of the order of Y.
+            let scale = (0..n).map(|i| w_inv[(i, i)]).fold(0.0, f64::max);
+            for (k, v) in trace_terms(lay, w_inv) {
+                q[k] += v / scale;
+            }
+        }
     }
+}
+
+/// tr(CY) = Σ_ij C_ij Y_ij as coefficients of Y's upper triangle (C symmetric).
+fn trace_terms(lay: &Layout, c: &DMatrix<f64>) -> Vec<(usize, f64)> {
+    let mut t = Vec::new();
+    for j in 0..lay.n {
+        for i in 0..=j {
+            t.push((lay.sym(Sym::Y, i, j), if i == j { c[(i, j)] } else { 2.0 * c[(i, j)] }));
+        }
+    }
+    t
 }
 
 /// The zero-cone rows: A Y + B F = Y − 2αΣ (full) or S = Sᵀ (reduced, Σ eliminated), then

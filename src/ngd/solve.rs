@@ -205,6 +205,16 @@ pub fn solve_ipm(
     fixed_gain: Option<&DMatrix<f64>>,
 ) -> (Attempt, Option<Variables>) {
     let t0 = Instant::now();
+    let objective = match opts.objective.rows(plant) {
+        None => ngd_ipm::Objective::Feasible,
+        Some(sdp::ObjectiveRows::Cost { q, r, n }) => ngd_ipm::Objective::Cost { q, r, n },
+        Some(sdp::ObjectiveRows::Effort { cap: None, .. }) => ngd_ipm::Objective::Effort,
+        Some(_) => {
+            let failure = Some(format!("ngd-ipm has no rows for the {} program", opts.objective.name()));
+            let attempt = Attempt::of_solver_step(&Step::Ipm(cfg.clone()), Status::InvalidInput, 0, t0, failure, None);
+            return (attempt, None);
+        }
+    };
     // ngd-ipm poses an objective program exactly; ngdctl's carries the margin δ of
     // sdp::OBJECTIVE_MARGIN, so it is handed λ(1 − δ) and (1 + δ)W: (L1) and (C) then match
     // sdp::build_objective's rows exactly, and Σ − (1 + δ)W ⪰ 0 becomes Σ − (1 + δ)²W ⪰ 0,
@@ -224,18 +234,14 @@ pub fn solve_ipm(
         alpha: params.alpha,
         lambda,
         fixed_gain: fixed_gain.cloned(),
-        objective: match opts.objective.rows(plant) {
-            None => ngd_ipm::Objective::Feasible,
-            Some(sdp::ObjectiveRows::Cost { q, r, n }) => ngd_ipm::Objective::Cost { q, r, n },
-            Some(sdp::ObjectiveRows::Effort { .. }) => ngd_ipm::Objective::Effort,
-        },
+        objective,
         formulation: match opts.formulation {
             sdp::Formulation::Full => ngd_ipm::Formulation::Full,
             sdp::Formulation::Reduced => ngd_ipm::Formulation::Reduced,
         },
         // The same constraints as sdp::LimitRows::of: none unless a limit is finite (the
         // effort objective always has its x0 rows).
-        limits: match plant.limits.is_active() || opts.objective == super::Objective::Effort {
+        limits: match plant.limits.is_active() || opts.objective.limit_rows(plant).is_some() {
             true => ngd_ipm::Limits {
                 inputs: plant.limits.inputs.clone(),
                 states: plant.limits.states.clone(),
