@@ -104,9 +104,10 @@ fn effort_design_guarantees_its_peak_and_the_response_stays_below_it() {
     // Independently: x0ᵀ Y⁻¹ x0 ≤ 1 and √(x0ᵀPx0 · kYkᵀ) is the reported peak.
     let x0 = &p.x0[0];
     let c = (x0.transpose() * d.y.clone().try_inverse().unwrap() * x0)[(0, 0)];
-    // (X0) binds at the optimum: 1 + 5e-9 on the written numbers, which the reported peak
-    // includes (it is computed with c, not with 1).
-    assert!(c <= 1.0 + 1e-7, "x0' P x0 = {c}");
+    // (X0) binds at the optimum and the polished numbers overshoot it by rounding of the
+    // solve (1 + 5e-9 with the pure-Rust BLAS, 1 + 4.5e-7 with OpenBLAS); the reported peak
+    // is computed with that c, not with 1, so it holds for the written numbers either way.
+    assert!(c <= 1.0 + 1e-6, "x0' P x0 = {c}");
     let peak = (c * (&d.k * &d.y * d.k.transpose())[(0, 0)]).sqrt();
     assert!(close(peak, e.guaranteed_peak[0]) < 1e-9);
 }
@@ -312,13 +313,13 @@ fn cost_optima_agree_across_solvers_and_with_cvxpy() {
 /// The effort objective with its tie-break (docs/theory.md (f): τ₀ = min tr(W⁻¹Y), then min γ
 /// with tr(W⁻¹Y) ≤ 10τ₀) against CVXPY + Clarabel's KKT-polished optimum of the same two
 /// stages (tests/fixtures/objectives.json, `tie_break`): every effort case whose optimum the
-/// fixture certifies unique. Measured: γ within 5.6e-7 and K within 8.2e-6, except
-/// qube_effort_u10_lambda0.95 (γ 3.9e-5, K 2.9e-5), whose CVXPY reference ended at reduced
-/// accuracy.
+/// fixture certifies unique. Measured: γ within 5.7e-7 and K within 1.6e-5, except
+/// qube_effort_u10_lambda0.95 (γ 3.9e-5 and K 2.9e-5; with OpenBLAS 2.1e-5 and 1.0e-4),
+/// whose CVXPY reference ended at reduced accuracy.
 #[test]
 fn effort_optima_match_cvxpy_with_the_tie_break() {
     const TOL_G: f64 = 5e-5;
-    const TOL_K: f64 = 1e-4;
+    const TOL_K: f64 = 3e-4;
     let fx = fixture("objectives.json");
     let (mut count, mut worst, mut refused) = (0, (0.0f64, 0.0f64), Vec::<String>::new());
     for c in fx["cases"].as_array().unwrap() {
@@ -358,8 +359,12 @@ fn effort_optima_match_cvxpy_with_the_tie_break() {
     }
     println!("{count} cases; worst gamma {:.1e}, K {:.1e}", worst.0, worst.1);
     assert!(count >= 7, "{count} effort cases");
-    // The one case refused (exit 7, never an uncertified gain): (LW) binds at its optimum and
-    // the polished point's Σ − W is 9e-8 short of the M completion (docs/theory.md (f)).
-    assert_eq!(refused, ["random_n3_m2_effort"], "refused");
+    // At most the one case on the edge is refused (exit 7, never an uncertified gain): (LW)
+    // binds at its optimum and with the pure-Rust BLAS the polished point's Σ − W is 9e-8
+    // short of the M completion (with OpenBLAS it certifies); docs/theory.md (f).
+    assert!(
+        refused.iter().all(|r| r == "random_n3_m2_effort"),
+        "refused: {refused:?}"
+    );
     assert!(worst.0 < TOL_G && worst.1 < TOL_K, "{worst:?}");
 }
