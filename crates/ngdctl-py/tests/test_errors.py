@@ -50,7 +50,12 @@ def test_design_errors_match_the_cli(tmp_path, cls, code, plant, alpha, lam):
     assert e.exit_code == code
     cli_code, cli_msg = cli_failure(tmp_path, plant, "--alpha", str(alpha), "--lambda", str(lam))
     assert cli_code == code
-    assert str(e) == cli_msg.replace("p.toml", "<arrays>")
+    want = cli_msg.replace("p.toml", "<arrays>")
+    if cls is ngdctl.UsageError:
+        # The library names the parameter ("alpha: ..."), the CLI its flag ("--alpha: ...").
+        assert want.startswith("--"), want
+        want = want.removeprefix("--")
+    assert str(e) == want
 
 
 def test_plant_errors():
