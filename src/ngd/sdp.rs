@@ -295,18 +295,7 @@ pub fn build(
             _ => 1.0,
         },
     };
-    let mut rows = Rows {
-        i: vec![],
-        j: vec![],
-        v: vec![],
-        b: vec![],
-    };
-    let zero_rows = push_equalities(&mut rows, &entries, fixed_gain);
-    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
-    push_theorem_cones(&mut rows, &mut cones, &entries);
-    if let Some(lim) = limits {
-        push_limits(&mut rows, &mut cones, &lay, lim);
-    }
+    let (rows, cones) = theorem_rows(&entries, fixed_gain, limits);
     assemble(rows, cones, lay, limits.is_some_and(|l| l.relax))
 }
 
@@ -409,6 +398,28 @@ impl ObjectiveRows {
     }
 }
 
+/// The rows and cones of Theorem 1 over `e` (its equalities, with F = K Y for a fixed gain,
+/// then its cones) followed by those of the limits.
+fn theorem_rows(
+    e: &Entries,
+    fixed_gain: Option<&DMatrix<f64>>,
+    limits: Option<&LimitRows>,
+) -> (Rows, Vec<SupportedConeT<f64>>) {
+    let mut rows = Rows {
+        i: vec![],
+        j: vec![],
+        v: vec![],
+        b: vec![],
+    };
+    let zero_rows = push_equalities(&mut rows, e, fixed_gain);
+    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
+    push_theorem_cones(&mut rows, &mut cones, e);
+    if let Some(lim) = limits {
+        push_limits(&mut rows, &mut cones, e.lay, lim);
+    }
+    (rows, cones)
+}
+
 /// The relative margin of the objective programs: Σ − (1 + δ)W ⪰ 0 (so that M is completed
 /// without rescaling, [`complete_reduced`]), [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0 and
 /// [[Y − (1 + δ)W, Z], [Z, Y]] ⪰ 0, so that an optimum on the boundary of these cones still
@@ -442,26 +453,11 @@ pub fn build_objective(
         lambda: lambda * (1.0 - OBJECTIVE_MARGIN),
         w_factor: 1.0 + OBJECTIVE_MARGIN,
     };
-    let mut rows = Rows {
-        i: vec![],
-        j: vec![],
-        v: vec![],
-        b: vec![],
-    };
-    let zero_rows = push_equalities(&mut rows, &e, None);
-    let mut cones = vec![SupportedConeT::ZeroConeT(zero_rows)];
-    push_theorem_cones(&mut rows, &mut cones, &e);
-    if let Some(lim) = limits {
-        push_limits(
-            &mut rows,
-            &mut cones,
-            &lay,
-            &LimitRows {
-                relax: false,
-                ..lim.clone()
-            },
-        );
-    }
+    let limits = limits.map(|l| LimitRows {
+        relax: false,
+        ..l.clone()
+    });
+    let (mut rows, mut cones) = theorem_rows(&e, None, limits.as_ref());
     let mut q = vec![0.0; lay.len() + objective.extra(lay.m)];
     push_objective(&mut rows, &mut cones, &e, objective, &mut q);
     let ncols = q.len();
