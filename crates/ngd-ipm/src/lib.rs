@@ -9,6 +9,7 @@
 //! effort, on the reduced program); [`solve`] does both and returns Y, F, Σ, M in the plant's
 //! units, and the objective's value.
 
+pub mod dense;
 pub mod sdp;
 pub mod theorem1;
 
@@ -67,19 +68,7 @@ pub fn solve_with_progress(problem: &Problem, settings: &Settings, progress: &mu
     if let Err(e) = problem.validate().and_then(|_| settings.validate()) {
         return rejected(e);
     }
-    // faer's high-level factorisations use its global parallelism (a rayon pool by default),
-    // whose wake-ups cost more than the whole solve on small plants: sequential below n = 24
-    // for the duration of the solve (the large products choose their own, see sdp::mul).
-    let small = problem.a.nrows() < 24;
-    let previous = faer::get_global_parallelism();
-    if small {
-        faer::set_global_parallelism(faer::Par::Seq);
-    }
-    let out = solve_inner(problem, settings, progress);
-    if small {
-        faer::set_global_parallelism(previous);
-    }
-    out
+    solve_inner(problem, settings, progress)
 }
 
 fn solve_inner(problem: &Problem, settings: &Settings, progress: &mut dyn FnMut(&Iteration)) -> Solution {

@@ -28,9 +28,10 @@
 //! as a Kronecker product — and factored by a dense Cholesky.
 
 use faer::linalg::matmul::matmul;
-use faer::linalg::solvers::Solve;
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 use faer_lapack::small;
+
+use crate::dense;
 
 /// A linear map ℝ^q → symmetric d×d matrices, given by its action and its adjoint.
 pub trait LinearMap: Sync + Send {
@@ -83,6 +84,8 @@ pub struct Sdp {
     /// Leave it `Default::default()`; the blocks must not change after the first
     /// [`Sdp::apply`], [`Sdp::adjoint`] or solve.
     pub images: std::sync::OnceLock<Option<Vec<Vec<Mat<f64>>>>>,
+    /// The parallelism of every factorisation of the solve ([`crate::dense::parallelism`]).
+    pub par: Par,
 }
 
 /// Largest Σ_j p_lift·d_j² for which [`Sdp::images`] is kept (the bundled plant: 1 536;
@@ -364,21 +367,11 @@ fn is_identity(v: &Mat<f64>) -> bool {
         && (0..v.ncols()).all(|j| (0..v.nrows()).all(|i| v[(i, j)] == if i == j { 1.0 } else { 0.0 }))
 }
 
-fn lower_cholesky(x: MatRef<'_, f64>) -> Option<Mat<f64>> {
-    let llt = x.llt(Side::Lower).ok()?;
-    let l = llt.L();
-    Some(Mat::from_fn(
-        x.nrows(),
-        x.ncols(),
-        |i, j| if i >= j { l[(i, j)] } else { 0.0 },
-    ))
-}
-
 /// The smallest eigenvalue of the symmetric matrix whose lower triangle is `x`; `None` when
 /// an entry is not finite or the eigensolver fails. Orders up to `small::SMALL_EIG` go to
 /// faer-lapack's unblocked tridiagonal QL kernel (on x scaled by its largest entry), which
-/// allocates nothing; larger ones to faer's `self_adjoint_eigenvalues`.
-fn min_eig(x: MatRef<'_, f64>) -> Option<f64> {
+/// allocates nothing; larger ones to faer's eigensolver with parallelism `par`.
+fn min_eig(x: MatRef<'_, f64>, par: Par) -> Option<f64> {
     let d = x.nrows();
     if d <= small::SMALL_EIG {
         let mut big = 0.0_f64;
@@ -406,8 +399,7 @@ fn min_eig(x: MatRef<'_, f64>) -> Option<f64> {
             return Some(w[0] * big);
         }
     }
-    let ev = x.self_adjoint_eigenvalues(Side::Lower).ok()?;
-    ev.into_iter().reduce(f64::min)
+    dense::sym_eigenvalues(x, par)?.into_iter().reduce(f64::min)
 }
 
 // ---------- operators of the program ----------
@@ -671,7 +663,8 @@ impl Sdp {
         }
     }
 
-    fn schur(&self, v: &[Mat<f64>], reg: f64) -> Option<faer::linalg::solvers::Llt<f64>> {
+    /// The lower Cholesky factor of the regularised Schur complement.
+    fn schur(&self, v: &[Mat<f64>], reg: f64) -> Option<Mat<f64>> {
         let p = self.n_vars();
         let mut h = Mat::<f64>::zeros(p, p);
         self.schur_add(v, &mut h);
@@ -683,8 +676,8 @@ impl Sdp {
             h[(i, i)] += reg * dmax;
         }
         for attempt in 0..4 {
-            if let Ok(llt) = h.llt(Side::Lower) {
-                return Some(llt);
+            if let Some(l) = dense::cholesky_lower(h.as_ref(), self.par) {
+                return Some(l);
             }
             let bump = dmax * 1e-12 * 100f64.powi(attempt);
             for i in 0..p {
@@ -693,12 +686,6 @@ impl Sdp {
         }
         None
     }
-}
-
-fn solve_vec(llt: &faer::linalg::solvers::Llt<f64>, rhs: &[f64]) -> Vec<f64> {
-    let b = Mat::from_fn(rhs.len(), 1, |i, _| rhs[i]);
-    let x = llt.solve(&b);
-    (0..rhs.len()).map(|i| x[(i, 0)]).collect()
 }
 
 // ---------- Nesterov–Todd scaling ----------
@@ -713,29 +700,28 @@ struct Scaling {
     g: Mat<f64>,
     /// V = G⁻¹ = R⁻ᵀ R⁻¹.
     v: Mat<f64>,
+    par: Par,
 }
 
 impl Scaling {
-    fn new(s: &Mat<f64>, z: &Mat<f64>) -> Option<Scaling> {
-        let l1 = lower_cholesky(s.as_ref())?;
-        let l2 = lower_cholesky(z.as_ref())?;
+    fn new(s: &Mat<f64>, z: &Mat<f64>, par: Par) -> Option<Scaling> {
+        let l1 = dense::cholesky_lower(s.as_ref(), par)?;
+        let l2 = dense::cholesky_lower(z.as_ref(), par)?;
         let m = mul(l2.transpose(), l1.as_ref());
-        let svd = m.svd().ok()?;
+        let svd = dense::svd(m.as_ref(), par)?;
         let d = s.nrows();
-        let sv = svd.S().column_vector();
-        let lam: Vec<f64> = (0..d).map(|i| sv[i]).collect();
+        let lam = svd.s;
         if lam.iter().any(|&l| !(l > 0.0 && l.is_finite())) {
             return None;
         }
         let isq: Vec<f64> = lam.iter().map(|l| 1.0 / l.sqrt()).collect();
-        let (u, vv) = (svd.U(), svd.V());
-        let lv = mul(l1.as_ref(), vv);
-        let lu = mul(l2.as_ref(), u);
+        let lv = mul(l1.as_ref(), svd.v.as_ref());
+        let lu = mul(l2.as_ref(), svd.u.as_ref());
         let r = Mat::from_fn(d, d, |i, j| lv[(i, j)] * isq[j]);
         let rit = Mat::from_fn(d, d, |i, j| lu[(i, j)] * isq[j]);
         let g = sym(mul(r.as_ref(), r.transpose()).as_ref());
         let v = sym(mul(rit.as_ref(), rit.transpose()).as_ref());
-        Some(Scaling { r, rit, lam, g, v })
+        Some(Scaling { r, rit, lam, g, v, par })
     }
     /// R⁻¹ Δs R⁻ᵀ.
     fn scale_s(&self, ds: &Mat<f64>) -> Mat<f64> {
@@ -750,7 +736,7 @@ impl Scaling {
         let d = self.lam.len();
         let isq: Vec<f64> = self.lam.iter().map(|l| 1.0 / l.sqrt()).collect();
         let y = Mat::from_fn(d, d, |i, j| x[(i, j)] * isq[i] * isq[j]);
-        let e = min_eig(y.as_ref())?;
+        let e = min_eig(y.as_ref(), self.par)?;
         Some(if e < 0.0 { -1.0 / e } else { f64::INFINITY })
     }
 }
@@ -977,7 +963,7 @@ fn point_feasible(sdp: &Sdp, st: &State, eps: f64) -> bool {
     let xbar: Vec<f64> = st.x.iter().map(|v| v / st.tau).collect();
     sdp.blocks.iter().zip(sdp.apply(&xbar)).all(|(b, a)| {
         let m = &b.constant + &a;
-        min_eig(m.as_ref()).is_some_and(|e| e >= -eps * fro(m.as_ref()))
+        min_eig(m.as_ref(), sdp.par).is_some_and(|e| e >= -eps * fro(m.as_ref()))
     })
 }
 
@@ -1037,16 +1023,16 @@ fn start(sdp: &Sdp, settings: &Settings) -> Option<State> {
     let eye: Vec<Mat<f64>> = sdp.blocks.iter().map(|b| Mat::identity(b.dim(), b.dim())).collect();
     let llt = sdp.schur(&eye, settings.static_reg.max(1e-12))?;
     let minus_c: Vec<Mat<f64>> = sdp.blocks.iter().map(|b| &b.constant * -1.0).collect();
-    let x = solve_vec(&llt, &sdp.adjoint(&minus_c));
+    let x = dense::cholesky_solve(llt.as_ref(), &sdp.adjoint(&minus_c), sdp.par);
     let ax = sdp.apply(&x);
     let mut s: Vec<Mat<f64>> = sdp.blocks.iter().zip(&ax).map(|(b, a)| &b.constant + a).collect();
-    let w = solve_vec(&llt, &sdp.c);
+    let w = dense::cholesky_solve(llt.as_ref(), &sdp.c, sdp.par);
     let mut z = sdp.apply(&w);
     for v in [&mut s, &mut z] {
         let mut shift = f64::NEG_INFINITY;
         let mut nrm = 0.0f64;
         for m in v.iter() {
-            shift = shift.max(-min_eig(m.as_ref())?);
+            shift = shift.max(-min_eig(m.as_ref(), sdp.par)?);
             nrm = nrm.max(fro(m.as_ref()));
         }
         let shift = if shift >= -1e-8 * nrm.max(1.0) {
@@ -1077,7 +1063,7 @@ fn start(sdp: &Sdp, settings: &Settings) -> Option<State> {
 /// without that cancellation (δ is small). Two rounds.
 fn correct_dual(
     sdp: &Sdp,
-    llt: &faer::linalg::solvers::Llt<f64>,
+    llt: &Mat<f64>,
     sc: &[Scaling],
     sign: f64,
     target: &[f64],
@@ -1089,7 +1075,7 @@ fn correct_dual(
             .zip(sdp.adjoint(dz))
             .map(|(t, a)| sign * (t - a))
             .collect();
-        let delta = solve_vec(llt, &r);
+        let delta = dense::cholesky_solve(llt.as_ref(), &r, sdp.par);
         let ad = sdp.apply(&delta);
         x.iter_mut().zip(&delta).for_each(|(x, d)| *x += d);
         for ((w, (a, d)), z) in sc.iter().zip(ax.iter_mut().zip(&ad)).zip(dz.iter_mut()) {
@@ -1104,7 +1090,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
     let sc: Vec<Scaling> =
         st.s.iter()
             .zip(&st.z)
-            .map(|(s, z)| Scaling::new(s, z))
+            .map(|(s, z)| Scaling::new(s, z, sdp.par))
             .collect::<Option<_>>()?;
     let vs: Vec<Mat<f64>> = sc.iter().map(|w| w.v.clone()).collect();
     let llt = sdp.schur(&vs, settings.static_reg)?;
@@ -1120,7 +1106,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         *r += c;
     }
     let objective = sdp.has_objective();
-    let v = solve_vec(&llt, &rhs_v);
+    let v = dense::cholesky_solve(llt.as_ref(), &rhs_v, sdp.par);
     let av = sdp.apply(&v);
     let dz_v: Vec<Mat<f64>> = sdp
         .blocks
@@ -1162,7 +1148,7 @@ fn iterate(sdp: &Sdp, settings: &Settings, st: &mut State, res: &Residuals, mu: 
         for (r, rx) in rhs.iter_mut().zip(&res.rx) {
             *r -= eta * rx;
         }
-        let mut u = solve_vec(&llt, &rhs);
+        let mut u = dense::cholesky_solve(llt.as_ref(), &rhs, sdp.par);
         let mut au = sdp.apply(&u);
         let mut dz_u: Vec<Mat<f64>> = sc
             .iter()
@@ -1342,20 +1328,20 @@ pub(crate) mod tests {
             for (seed, scale) in [(6, 1.0), (7, 1e-9), (8, 1e9)] {
                 let x = sym(matrix(d, d, seed + d as u64).as_ref()) * scale;
                 let want = x
-                    .self_adjoint_eigenvalues(Side::Lower)
+                    .self_adjoint_eigenvalues(faer::Side::Lower)
                     .unwrap()
                     .into_iter()
                     .fold(f64::INFINITY, f64::min);
-                let got = min_eig(x.as_ref()).unwrap();
+                let got = min_eig(x.as_ref(), Par::Seq).unwrap();
                 assert!(
                     (got - want).abs() <= 1e-13 * fro(x.as_ref()),
                     "d = {d}, scale {scale}: {got} vs {want}"
                 );
             }
         }
-        assert_eq!(min_eig(Mat::<f64>::zeros(3, 3).as_ref()), Some(0.0));
+        assert_eq!(min_eig(Mat::<f64>::zeros(3, 3).as_ref(), Par::Seq), Some(0.0));
         let mut nan = Mat::<f64>::identity(3, 3);
         nan[(2, 1)] = f64::NAN;
-        assert_eq!(min_eig(nan.as_ref()), None);
+        assert_eq!(min_eig(nan.as_ref(), Par::Seq), None);
     }
 }

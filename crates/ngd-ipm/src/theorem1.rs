@@ -10,8 +10,9 @@
 //! (n + m·n for a free gain) plus, in the full formulation, the n(n+1)/2 entries of M.
 //! Z = Y − 2αΣ = sym(H).
 
+use crate::dense;
 use crate::sdp::{mul, Block, LinearMap, Sdp, SparseTerm};
-use faer::Mat;
+use faer::{Mat, Par};
 use nalgebra::{DMatrix, DVector};
 
 /// Which of ngdctl's two equivalent conic programs to pose.
@@ -533,29 +534,28 @@ fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
 /// every |R_ii| exceeds 1e-8·max|R_ii| (Eᵀ of full column rank); otherwise a column-pivoted
 /// QR decides the rank (#|R_ii| > 1e-10·|R_00|). Only the trailing q − rank columns of Q
 /// are formed. Either way E·N = O(ε‖E‖) (Householder QR is backward stable).
-pub fn null_space(et: &Mat<f64>) -> Mat<f64> {
+pub fn null_space(et: &Mat<f64>, par: Par) -> Mat<f64> {
     let (q, r) = (et.nrows(), et.ncols());
     if r == 0 {
         return Mat::identity(q, q);
     }
     if r < q {
-        let qr = et.qr();
-        let diag: Vec<f64> = (0..r).map(|i| qr.R()[(i, i)].abs()).collect();
+        let qr = dense::qr(et.as_ref(), false, par);
+        let diag: Vec<f64> = qr.r_diag.iter().map(|d| d.abs()).collect();
         let max = diag.iter().copied().fold(0.0, f64::max);
         if max > 0.0 && diag.iter().all(|&d| d > 1e-8 * max) {
-            return trailing_q(qr.Q_basis(), qr.Q_coeff(), r);
+            return trailing_q(qr.basis.as_ref(), qr.coeff.as_ref(), r, par);
         }
     }
-    let qr = et.col_piv_qr();
-    let rr = qr.R();
-    let r0 = rr[(0, 0)].abs();
-    let rank = (0..q.min(r)).filter(|&i| rr[(i, i)].abs() > 1e-10 * r0).count();
-    trailing_q(qr.Q_basis(), qr.Q_coeff(), rank)
+    let qr = dense::qr(et.as_ref(), true, par);
+    let r0 = qr.r_diag[0].abs();
+    let rank = qr.r_diag.iter().filter(|d| d.abs() > 1e-10 * r0).count();
+    trailing_q(qr.basis.as_ref(), qr.coeff.as_ref(), rank, par)
 }
 
 /// Columns rank.. of the q×q orthogonal factor given by its block Householder sequence
 /// (faer's Q_basis and Q_coeff): Q applied to [0; I].
-fn trailing_q(basis: faer::MatRef<'_, f64>, coeff: faer::MatRef<'_, f64>, rank: usize) -> Mat<f64> {
+fn trailing_q(basis: faer::MatRef<'_, f64>, coeff: faer::MatRef<'_, f64>, rank: usize, par: Par) -> Mat<f64> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::householder;
     let q = basis.nrows();
@@ -571,7 +571,7 @@ fn trailing_q(basis: faer::MatRef<'_, f64>, coeff: faer::MatRef<'_, f64>, rank: 
         coeff,
         faer::Conj::No,
         out.as_mut(),
-        faer::get_global_parallelism(),
+        par,
         MemStack::new(&mut MemBuffer::new(scratch)),
     );
     out
@@ -929,7 +929,8 @@ impl Lifted {
         let units = Units::balance(&p.a, &p.b, &p.w);
         let (a, b, w, k) = units.apply(p);
         let (a, b, w) = (to_faer(&a), to_faer(&b), to_faer(&w));
-        let lift = null_space(&equality_matrix(&a, &b, k.as_ref().map(to_faer).as_ref()));
+        let par = dense::parallelism(n);
+        let lift = null_space(&equality_matrix(&a, &b, k.as_ref().map(to_faer).as_ref()), par);
         let formulation = match p.objective.is_optimisation() {
             true => Formulation::Reduced,
             false => p.formulation,
@@ -957,6 +958,7 @@ impl Lifted {
                 c,
                 blocks,
                 images: Default::default(),
+                par,
             },
             units,
             objective_unit,
@@ -1169,7 +1171,7 @@ mod tests {
     #[test]
     fn null_space_of_a_full_rank_matrix_is_orthonormal_and_annihilated() {
         let et = matrix(40, 28, None);
-        let nb = null_space(&et);
+        let nb = null_space(&et, Par::Seq);
         assert_eq!(nb.ncols(), 12);
         let (e1, e2) = errors(&et, &nb);
         assert!(e1 < 1e-13 && e2 < 1e-13, "‖E N‖ = {e1:.1e}, ‖NᵀN − I‖ = {e2:.1e}");
@@ -1180,7 +1182,7 @@ mod tests {
         // Column 5 repeats column 2: rank 27, so the null space has dimension 13; the
         // unpivoted QR sees R_55 ≈ 0 and the pivoted one decides the rank.
         let et = matrix(40, 28, Some((2, 5)));
-        let nb = null_space(&et);
+        let nb = null_space(&et, Par::Seq);
         assert_eq!(nb.ncols(), 13);
         let (e1, e2) = errors(&et, &nb);
         assert!(e1 < 1e-13 && e2 < 1e-13, "‖E N‖ = {e1:.1e}, ‖NᵀN − I‖ = {e2:.1e}");
