@@ -58,7 +58,11 @@ pub enum Source {
     Plant(String),
 }
 
-/// A parsed `--lqr` spec.
+/// How every error of a spec begins: `weights "<spec>": …` (the CLI names its flag instead,
+/// `--lqr` or `--cost`).
+pub const SUBJECT: &str = "weights";
+
+/// A parsed weight spec (the CLI's `--lqr` and `--cost` values).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WeightSpec {
     /// Where the weights come from.
@@ -104,8 +108,8 @@ impl WeightSpec {
 
     fn resolve_in(&self, n: usize, m: usize, tables: &[NamedWeights], origin: &str) -> Result<LqrWeights> {
         let what = match &self.source {
-            Source::Plant(name) => format!("--lqr \"{name}\" ([lqr.{name}] in {origin})"),
-            Source::Inline { .. } => format!("--lqr \"{self}\""),
+            Source::Plant(name) => format!("{SUBJECT} \"{name}\" ([lqr.{name}] in {origin})"),
+            Source::Inline { .. } => format!("{SUBJECT} \"{self}\""),
         };
         let w = match &self.source {
             Source::Inline { q, r, n: cross } => LqrWeights {
@@ -124,7 +128,7 @@ impl WeightSpec {
                         false => format!("it has {}", have.join(", ")),
                     };
                     return Err(Error::Usage(format!(
-                        "--lqr \"{name}\": {origin} has no [lqr.{name}] table ({have}); inline weights are KEY=VALUE, e.g. Q=I,R=1"
+                        "{SUBJECT} \"{name}\": {origin} has no [lqr.{name}] table ({have}); inline weights are KEY=VALUE, e.g. Q=I,R=1"
                     )));
                 };
                 let build = |x: &Option<MatrixOrScalar>, dim: usize| match x {
@@ -376,7 +380,7 @@ impl<'a> Parser<'a> {
 
     fn err(&self, key: Option<char>, msg: String) -> Error {
         let key = key.map(|k| format!("{k}: ")).unwrap_or_default();
-        Error::Usage(format!("--lqr \"{}\": {key}{msg}", self.src))
+        Error::Usage(format!("{SUBJECT} \"{}\": {key}{msg}", self.src))
     }
 
     fn text(&self, from: usize, to: usize) -> String {
@@ -855,7 +859,7 @@ mod tests {
         let e = p("Q=diag(1,2)").resolve(&plant(4, 1, "")).unwrap_err().to_string();
         assert_eq!(
             e,
-            "--lqr \"Q=diag(1,2),R=I\": Q: diag has 2 entries, expected 4 (the plant has n = 4 states)"
+            "weights \"Q=diag(1,2),R=I\": Q: diag has 2 entries, expected 4 (the plant has n = 4 states)"
         );
         let e = p("R=diag(1,2)").resolve(&plant(4, 1, "")).unwrap_err().to_string();
         assert!(
@@ -964,7 +968,7 @@ mod tests {
         let pl = plant(3, 1, tables);
         let e = p("output").resolve(&pl).unwrap_err().to_string();
         assert!(
-            e.starts_with("--lqr \"output\" ([lqr.output] in p.toml): Q is 2x2, expected 3x3"),
+            e.starts_with("weights \"output\" ([lqr.output] in p.toml): Q is 2x2, expected 3x3"),
             "{e}"
         );
     }
@@ -987,7 +991,7 @@ mod tests {
             let e = p(s).resolve(&pl).unwrap_err();
             assert_eq!(e.exit_code(), 2, "{s}");
             let e = e.to_string();
-            assert!(e.contains(want) && e.starts_with("--lqr \""), "{s}: {e}");
+            assert!(e.contains(want) && e.starts_with("weights \""), "{s}: {e}");
             assert!(!e.contains('\n'));
         }
         // Symmetric to 1e-9 relative is symmetric.
@@ -998,7 +1002,7 @@ mod tests {
     fn errors_point_at_the_token() {
         assert_eq!(
             err("Q=I,R=abc"),
-            "--lqr \"Q=I,R=abc\": R: expected a number, I, s*I, diag(...), a matrix [[...]] or @FILE, found \"abc\" at column 7"
+            "weights \"Q=I,R=abc\": R: expected a number, I, s*I, diag(...), a matrix [[...]] or @FILE, found \"abc\" at column 7"
         );
         let cases: &[(&str, &str)] = &[
             ("", "empty weight spec"),
@@ -1076,7 +1080,7 @@ mod tests {
         ];
         for (s, want) in cases {
             let msg = err(s);
-            assert!(msg.starts_with(&format!("--lqr \"{s}\": ")), "{s}: {msg}");
+            assert!(msg.starts_with(&format!("weights \"{s}\": ")), "{s}: {msg}");
             assert!(msg.contains(want), "{s}: got {msg:?}, want {want:?}");
             assert!(!msg.contains('\n'));
         }

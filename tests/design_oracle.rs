@@ -176,7 +176,7 @@ fn reduced_formulation_certifies_and_its_gain_barely_moves_with_alpha() {
                 };
                 let d = ngd::design(&plant, NgdParams::new(a, 0.99).unwrap(), &opts).unwrap();
                 assert!(d.certificate.passed && d.certificate.eigen_identity_error <= 1e-8);
-                d.k
+                d.point.k
             })
             .collect()
     };

@@ -342,7 +342,12 @@ fn reduced_gain_barely_moves_with_alpha() {
         };
         let ks: Vec<DMatrix<f64>> = alphas
             .iter()
-            .map(|&a| ngd::design(&p, NgdParams::new(a, 0.99).unwrap(), &opts).unwrap().k)
+            .map(|&a| {
+                ngd::design(&p, NgdParams::new(a, 0.99).unwrap(), &opts)
+                    .unwrap()
+                    .point
+                    .k
+            })
             .collect();
         ks.iter()
             .map(|k| (k - &ks[2]).norm() / ks[2].norm())

@@ -48,11 +48,23 @@ pub struct LqrController {
     pub design: LqrDesign,
 }
 
+/// A weight spec's usage error as the error of the flag that gave it: the library's
+/// `weights "<spec>": …` becomes `<flag> "<spec>": …`.
+pub fn weights_error(flag: &str, e: Error) -> Error {
+    match e {
+        Error::Usage(m) => Error::Usage(match m.strip_prefix(weights::SUBJECT) {
+            Some(rest) => format!("{flag}{rest}"),
+            None => format!("{flag}: {m}"),
+        }),
+        other => other,
+    }
+}
+
 /// Parses every `--lqr` value; two specs with the same label (the same weights) are an error.
 pub fn parse_specs(raw: &[String]) -> Result<Vec<WeightSpec>> {
     let mut specs: Vec<WeightSpec> = Vec::with_capacity(raw.len());
     for (s, text) in raw.iter().map(|s| (weights::parse_weight_spec(s), s)) {
-        let s = s?;
+        let s = s.map_err(|e| weights_error("--lqr", e))?;
         if let Some(prev) = specs.iter().find(|p| p.label == s.label) {
             return Err(Error::Usage(format!(
                 "--lqr \"{text}\": the same weights as an earlier --lqr ({prev}); each controller needs its own folder lqr-{}",
@@ -72,7 +84,7 @@ pub fn folder_name(spec: &WeightSpec) -> String {
 /// Resolves the spec for the plant (a weight problem is a usage error) and designs the
 /// controller ([`riccati::dlqr`]); solver errors name the spec.
 pub fn solve(plant: &Plant, spec: &WeightSpec, method: Method) -> Result<LqrController> {
-    let weights = spec.resolve(plant)?;
+    let weights = spec.resolve(plant).map_err(|e| weights_error("--lqr", e))?;
     let design = riccati::dlqr(plant, &weights, method, &DareOptions::default()).map_err(|e| match e {
         Error::Usage(m) => Error::Usage(format!("--lqr \"{spec}\": {m}")),
         Error::Numerical(m) => Error::Numerical(format!("--lqr \"{spec}\": {m}")),

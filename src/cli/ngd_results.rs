@@ -157,14 +157,7 @@ pub fn cost_weights(spec: &str, plant: &Plant) -> crate::error::Result<crate::ri
 
 /// Maps a weight-spec error to name `--cost` instead of `--lqr`.
 pub fn cost_error(e: crate::error::Error) -> crate::error::Error {
-    use crate::error::Error;
-    match e {
-        Error::Usage(m) => Error::Usage(match m.strip_prefix("--lqr") {
-            Some(rest) => format!("--cost{rest}"),
-            None => format!("--cost: {m}"),
-        }),
-        other => other,
-    }
+    super::lqr_results::weights_error("--cost", e)
 }
 
 /// The folder of a design, `ngd[-<objective>]-alpha-<α>[-lambda-<λ>]` (the objective for an

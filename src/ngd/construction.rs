@@ -5,7 +5,7 @@
 use super::attempt::{Attempt, Construction, Status, Step};
 use super::certificate::Tolerances;
 use super::recovery::Scaling;
-use super::{NgdDesign, NgdParams, Variables};
+use super::{Certified, NgdParams, Variables};
 use crate::plant::Plant;
 use nalgebra::DMatrix;
 use std::time::Instant;
@@ -218,7 +218,7 @@ pub fn placement_gain(plant: &Plant, poles: &[f64]) -> Option<DMatrix<f64>> {
 /// One solver-free attempt: the point of [`construct`] for the gain K (u = K x, original
 /// coordinates; built in balanced units and mapped back exactly when `scaling` is given),
 /// judged by [`super::certify`]. `k = Err(reason)` records a step where no gain could be
-/// built. The attempt record, and the design when the certificate accepts the point.
+/// built. The attempt record, and the certified point when the certificate accepts it.
 pub fn attempt(
     plant: &Plant,
     k: std::result::Result<&DMatrix<f64>, &str>,
@@ -226,7 +226,7 @@ pub fn attempt(
     construction: Construction,
     tol: &Tolerances,
     scaling: Option<&Scaling>,
-) -> (Attempt, Option<NgdDesign>) {
+) -> (Attempt, Option<Certified>) {
     let t0 = Instant::now();
     let point = k.and_then(|k| {
         match scaling {
@@ -258,23 +258,19 @@ pub fn attempt(
         objective_value: None,
     };
     attempt.solve_time = t0.elapsed().as_secs_f64();
-    let design = judged.ok().and_then(Result::ok).map(|mut d| {
-        d.attempts = vec![attempt.clone()];
-        d
-    });
-    (attempt, design)
+    (attempt, judged.ok().and_then(Result::ok))
 }
 
 /// A design's fallback after the solver steps: for each pole set of [`PLACEMENTS`] (in
 /// balanced units first when balancing changes anything), the placement gain's
-/// solver-free point, every try recorded in `attempts`. The first certified design.
+/// solver-free point, every try recorded in `attempts`. The first certified point.
 pub fn fallback(
     plant: &Plant,
     params: NgdParams,
     tol: &Tolerances,
     balance: &Scaling,
     attempts: &mut Vec<Attempt>,
-) -> Option<NgdDesign> {
+) -> Option<Certified> {
     let scalings = match balance.is_identity() {
         true => vec![None],
         false => vec![Some(balance), None],
@@ -295,11 +291,10 @@ pub fn fallback(
             let k = gain.as_ref().ok_or(
                 "the pole placement is singular (some mu I - A or the eigenvector matrix), so no gain was built",
             );
-            let (record, design) = attempt(plant, k, params, construction, tol, scaling);
+            let (record, point) = attempt(plant, k, params, construction, tol, scaling);
             attempts.push(record);
-            if let Some(mut d) = design {
-                d.attempts = std::mem::take(attempts);
-                return Some(d);
+            if point.is_some() {
+                return point;
             }
         }
     }

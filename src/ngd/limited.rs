@@ -12,7 +12,9 @@
 use super::certificate::{LimitProblem, Which};
 use super::recovery::Scaling;
 use super::solve::Relaxed;
-use super::{feasibility, solve_refined, DesignOptions, Feasibility, MinLambda, MinLambdaKind, NgdDesign, NgdParams};
+use super::{
+    feasibility, solve_refined, Certified, DesignOptions, Feasibility, MinLambda, MinLambdaKind, NgdDesign, NgdParams,
+};
 use super::{retry_sequence, solve, Attempt, ClarabelStep, SolverChoice, Step, Variables, MAX_LAMBDA};
 use crate::error::{Error, Result};
 use crate::plant::Plant;
@@ -112,14 +114,14 @@ pub fn relaxation(
 /// smallest λ): the relaxation solved at λ(1 − [`RELAXED_LAMBDA_MARGIN`]), and when
 /// γ* ≤ 1 its point scaled by c = 1/√γ*, which keeps Theorem 1 (homogeneous, and
 /// cΣ − W = c(Σ − W) + (c − 1)W) and leaves every limit LMI with slack (x0: cY ⪰ Y;
-/// inputs and states: c·γ* = √γ* ≤ 1), then certified at λ. The attempts and the design
-/// (its `attempts` left empty for the caller).
+/// inputs and states: c·γ* = √γ* ≤ 1), then certified at λ. The attempts and the
+/// certified point.
 pub fn relaxed_design(
     plant: &Plant,
     params: NgdParams,
     opts: &DesignOptions,
     solves: &mut usize,
-) -> Result<(Vec<Attempt>, Option<NgdDesign>)> {
+) -> Result<(Vec<Attempt>, Option<Certified>)> {
     let solved_at = NgdParams {
         lambda: params.lambda * (1.0 - RELAXED_LAMBDA_MARGIN),
         ..params
@@ -144,10 +146,9 @@ pub fn relaxed_design(
         m: v.m * c,
     };
     match super::certify(plant, params, v, None, &opts.tolerances) {
-        Ok(mut d) => {
+        Ok(point) => {
             last.certified = Some(true);
-            d.formulation = super::Formulation::Reduced;
-            Ok((attempts, Some(d)))
+            Ok((attempts, Some(point)))
         }
         Err(reason) => {
             last.certified = Some(false);
@@ -191,17 +192,16 @@ pub fn decide(plant: &Plant, params: NgdParams, opts: &DesignOptions, solves: &m
     let steps: Vec<Step> = limit_steps().into_iter().map(Step::Clarabel).collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, None)?;
     *solves += walk.attempts.len();
-    if let Some(mut d) = walk.design.take() {
-        d.attempts = walk.attempts;
-        d.formulation = opts.formulation;
+    if let Some((point, achieved)) = walk.design.take() {
+        let d = NgdDesign::new(point, walk.attempts, opts.formulation, achieved);
         return Ok(Verdict::Feasible(Some(Box::new(d))));
     }
     if gamma.is_some() {
         return Ok(Verdict::Infeasible(gamma));
     }
     Ok(match relaxed_design(plant, params, opts, solves)? {
-        (attempts, Some(mut d)) => {
-            d.attempts = attempts;
+        (attempts, Some(point)) => {
+            let d = NgdDesign::new(point, attempts, super::Formulation::Reduced, None);
             Verdict::Feasible(Some(Box::new(d)))
         }
         (_, None) => Verdict::Infeasible(None),
@@ -338,11 +338,7 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
         let mut walk = solve::walk(plant, NgdParams::new(alpha, hi)?, opts, &steps, &balance, None)?;
         solves += walk.attempts.len();
         match walk.design.take() {
-            Some(mut d) => {
-                d.attempts = walk.attempts;
-                d.formulation = opts.formulation;
-                best = Some(d);
-            }
+            Some((point, achieved)) => best = Some(NgdDesign::new(point, walk.attempts, opts.formulation, achieved)),
             None => ipm_attempts = walk.attempts,
         }
     }
@@ -350,9 +346,8 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
         if let Some(d) = best.take().filter(|d| d.params.lambda == hi) {
             break d;
         }
-        if let (attempts, Some(mut d)) = relaxed_design(plant, NgdParams::new(alpha, hi)?, opts, &mut solves)? {
-            d.attempts = attempts;
-            break d;
+        if let (attempts, Some(point)) = relaxed_design(plant, NgdParams::new(alpha, hi)?, opts, &mut solves)? {
+            break NgdDesign::new(point, attempts, super::Formulation::Reduced, None);
         }
         solves += 1;
         match design_at(hi) {

@@ -74,9 +74,10 @@ impl NgdParams {
     }
 }
 
-/// A certified NGD design.
+/// A point that passed the certificate ([`certify`]): the numbers of a design, without
+/// where they came from.
 #[derive(Debug, Clone)]
-pub struct NgdDesign {
+pub struct Certified {
     /// α and λ.
     pub params: NgdParams,
     /// Y = P⁻¹ (n×n), the polished point.
@@ -99,12 +100,39 @@ pub struct NgdDesign {
     pub stationary_covariance: DMatrix<f64>,
     /// Our own checks of the point, every one passed.
     pub certificate: Certificate,
+}
+
+/// A certified NGD design: the certified point ([`Certified`], whose fields it derefs to)
+/// and how it was found.
+#[derive(Debug, Clone)]
+pub struct NgdDesign {
+    /// The certified numbers.
+    pub point: Certified,
     /// Every attempt, in order; the last one produced this design.
     pub attempts: Vec<Attempt>,
     /// The conic program that was solved.
     pub formulation: Formulation,
     /// What the design's objective achieved (None for [`Objective::Feasible`]).
     pub achieved: Option<Achieved>,
+}
+
+impl NgdDesign {
+    /// The design of `point`, found by the last of `attempts`.
+    pub fn new(point: Certified, attempts: Vec<Attempt>, formulation: Formulation, achieved: Option<Achieved>) -> Self {
+        NgdDesign {
+            point,
+            attempts,
+            formulation,
+            achieved,
+        }
+    }
+}
+
+impl std::ops::Deref for NgdDesign {
+    type Target = Certified;
+    fn deref(&self) -> &Certified {
+        &self.point
+    }
 }
 
 /// Options for [`design`] and [`certify_gain`].
@@ -305,8 +333,10 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
             poles: Vec::new(),
             balanced: scaling.is_some(),
         };
-        if let (_, Some(d)) = construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, scaling) {
-            return Ok(d);
+        if let (attempt, Some(point)) =
+            construction::attempt(plant, Ok(k), params, construction, &opts.tolerances, scaling)
+        {
+            return Ok(NgdDesign::new(point, vec![attempt], Formulation::Full, None));
         }
     }
     solve_refined(plant, params, opts, Some(k)).map_err(|e| match e {
@@ -491,32 +521,27 @@ fn synthesize(
         .filter(|s| s.supports(&opts.objective))
         .collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, fixed_gain)?;
-    let mut design = walk.design.take();
     let optimum = opts.objective.is_optimum();
-    let mut formulation = match optimum {
-        true => Formulation::Reduced,
-        false => opts.formulation,
-    };
-    if design.is_none() && fixed_gain.is_none() && plant.limits.is_active() && !optimum {
+    if let Some((point, achieved)) = walk.design.take() {
+        let formulation = match optimum {
+            true => Formulation::Reduced,
+            false => opts.formulation,
+        };
+        return Ok(NgdDesign::new(point, walk.attempts, formulation, achieved));
+    }
+    if fixed_gain.is_none() && plant.limits.is_active() && !optimum {
         // Near the smallest λ the feasibility solves fail where the relaxation's optimum,
         // rescaled, still certifies (docs/solver.md, "Limits").
-        let (attempts, d) = limited::relaxed_design(plant, params, opts, &mut 0)?;
+        let (attempts, point) = limited::relaxed_design(plant, params, opts, &mut 0)?;
         walk.attempts.extend(attempts);
-        if d.is_some() {
-            formulation = Formulation::Reduced;
+        if let Some(point) = point {
+            return Ok(NgdDesign::new(point, walk.attempts, Formulation::Reduced, None));
         }
-        design = d;
     }
-    if design.is_none() && fixed_gain.is_none() && opts.fallback && !optimum {
-        design = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts);
-    }
-    if let Some(mut d) = design {
-        if !d.attempts.is_empty() {
-            walk.attempts = std::mem::take(&mut d.attempts);
+    if fixed_gain.is_none() && opts.fallback && !optimum {
+        if let Some(point) = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts) {
+            return Ok(NgdDesign::new(point, walk.attempts, opts.formulation, None));
         }
-        d.attempts = walk.attempts;
-        d.formulation = formulation;
-        return Ok(d);
     }
     Err(no_design(plant, &at, &structure, &walk))
 }
@@ -566,7 +591,7 @@ pub fn certify(
     point: Variables,
     fixed_gain: Option<&DMatrix<f64>>,
     tol: &Tolerances,
-) -> std::result::Result<NgdDesign, String> {
+) -> std::result::Result<Certified, String> {
     let problem = Problem {
         a: &plant.a,
         b: &plant.b,
@@ -590,7 +615,7 @@ pub fn certify(
     if !e.certificate.passed {
         return Err(e.certificate.failures());
     }
-    Ok(NgdDesign {
+    Ok(Certified {
         params,
         y: v.y,
         f: v.f,
@@ -602,8 +627,5 @@ pub fn certify(
         eigenvalues: e.eigenvalues,
         stationary_covariance: e.stationary_covariance,
         certificate: e.certificate,
-        attempts: Vec::new(),
-        formulation: Formulation::Full,
-        achieved: None,
     })
 }

@@ -8,7 +8,7 @@
 //! ([`super::sdp::ObjectiveRows`]).
 
 use super::sdp::{LimitRows, ObjectiveRows};
-use super::NgdDesign;
+use super::Certified;
 use crate::error::Result;
 use crate::plant::Plant;
 use crate::riccati::{self, LqrWeights};
@@ -168,7 +168,7 @@ pub struct EffortAchieved {
 }
 
 /// [`Achieved`] for `objective` at a certified design, with the solver's optimum.
-pub fn achieved(plant: &Plant, objective: &Objective, d: &NgdDesign, solver_value: f64) -> Result<Option<Achieved>> {
+pub fn achieved(plant: &Plant, objective: &Objective, d: &Certified, solver_value: f64) -> Result<Option<Achieved>> {
     Ok(match objective {
         Objective::Feasible => None,
         Objective::Cost(w) => {
@@ -231,7 +231,7 @@ pub fn quadratic_cost(w: &LqrWeights, k: &DMatrix<f64>, s: &DMatrix<f64>) -> f64
     ((&w.q + &nk + nk.transpose() + k.transpose() * &w.r * k) * s).trace()
 }
 
-fn cost_achieved(plant: &Plant, w: &LqrWeights, d: &NgdDesign) -> Result<CostAchieved> {
+fn cost_achieved(plant: &Plant, w: &LqrWeights, d: &Certified) -> Result<CostAchieved> {
     let bound = quadratic_cost(w, &d.k, &d.y);
     let true_cost = quadratic_cost(w, &d.k, &d.stationary_covariance);
     let lqr = riccati::dare(

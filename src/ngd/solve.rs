@@ -5,7 +5,7 @@
 use super::attempt::{Attempt, ClarabelStep, IpmStep, Status, Step};
 use super::progress::Progress;
 use super::recovery::Scaling;
-use super::{sdp, DesignOptions, NgdDesign, NgdParams, Variables};
+use super::{sdp, Achieved, Certified, DesignOptions, NgdParams, Variables};
 use crate::error::{Error, Result};
 use crate::plant::Plant;
 use clarabel::solver::{DefaultInfo, DefaultSettings, DefaultSolver, IPSolver};
@@ -281,8 +281,8 @@ pub fn solve_ipm(
 pub struct Walk {
     /// Every attempt, in order.
     pub attempts: Vec<Attempt>,
-    /// The first certified design (its `attempts` not yet filled in).
-    pub design: Option<NgdDesign>,
+    /// The certified point and what its objective achieved (the point of the last attempt).
+    pub design: Option<(Certified, Option<Achieved>)>,
     /// Whether some step reported (almost) primal infeasibility.
     pub claimed_infeasible: bool,
     /// The certificate's reason for the last rejected solver point.
@@ -313,7 +313,7 @@ pub fn walk(
     let mut infeasible = false;
     // An optimum at reduced accuracy (AlmostSolved) is not yet the optimum to the stated
     // tolerance: it is kept, and used only when no later step reaches Solved.
-    let mut reduced: Option<(Attempt, NgdDesign)> = None;
+    let mut reduced: Option<(Attempt, (Certified, Option<Achieved>))> = None;
     for step in steps {
         if step.balanced() && balance.is_identity() || infeasible && !step.on_balanced_data() {
             continue;
@@ -322,9 +322,10 @@ pub fn walk(
         let (mut attempt, point) = solve(plant, params, opts, step, scaling, fixed_gain)?;
         if let Some(v) = point {
             match super::certify(plant, params, v, fixed_gain, &opts.tolerances) {
-                Ok(mut d) => {
+                Ok(point) => {
                     let value = attempt.objective_value.unwrap_or(f64::NAN);
-                    d.achieved = super::objective::achieved(plant, &opts.objective, &d, value)?;
+                    let achieved = super::objective::achieved(plant, &opts.objective, &point, value)?;
+                    let d = (point, achieved);
                     attempt.certified = Some(true);
                     if opts.objective.is_optimum() && attempt.status != Status::Solved {
                         reduced.get_or_insert((attempt.clone(), d));

@@ -213,14 +213,14 @@ fn from_library(d: ngd::NgdDesign) -> Design {
         limits_json: serde_json::to_value(&d.certificate.limits).unwrap_or_default(),
         certificate_json: serde_json::to_value(&d.certificate).unwrap_or_default(),
         attempts_json: serde_json::to_value(&d.attempts).unwrap_or_default(),
-        k: d.k,
-        poles: d.eigenvalues,
-        y: d.y,
-        f: d.f,
-        sigma: d.sigma,
-        m: d.m,
-        p: d.p,
-        sigma_inf: d.stationary_covariance,
+        k: d.point.k,
+        poles: d.point.eigenvalues,
+        y: d.point.y,
+        f: d.point.f,
+        sigma: d.point.sigma,
+        m: d.point.m,
+        p: d.point.p,
+        sigma_inf: d.point.stationary_covariance,
     }
 }
 
