@@ -49,6 +49,21 @@ pub fn sig(x: f64) -> String {
     }
 }
 
+/// `digits` significant digits, trailing zeros kept (they are significant): 0.889 with 4
+/// → `0.8890`; exponent form (`1.235e-5`) outside [1e-3, 1e6).
+pub fn sig_digits(x: f64, digits: usize) -> String {
+    let a = x.abs();
+    let digits = digits.clamp(1, 17);
+    if x == 0.0 || !x.is_finite() {
+        shortest(x)
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.*e}", digits - 1)
+    }
+}
+
 /// [`sig`] without trailing zeros (4.53000 → 4.53, 5.00000 → 5).
 pub fn sig_trim(x: f64) -> String {
     let s = sig(x);
@@ -101,6 +116,15 @@ pub fn optional(x: Option<f64>) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn sig_digits_keeps_significant_zeros() {
+        assert_eq!(super::sig_digits(0.889, 4), "0.8890");
+        assert_eq!(super::sig_digits(0.029883, 5), "0.029883");
+        assert_eq!(super::sig_digits(4.4993, 3), "4.50");
+        assert_eq!(super::sig_digits(1.23456e-5, 4), "1.235e-5");
+        assert_eq!(super::sig_digits(0.0, 4), "0");
+    }
+
     use super::*;
 
     const SAMPLES: [f64; 10] = [

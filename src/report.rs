@@ -493,11 +493,26 @@ impl LimitUseReport {
 /// `lambda_min_bisection` of a `design --lambda min` summary: what the bisection on λ found.
 #[derive(Debug, Clone, Serialize)]
 pub struct MinLambdaReport<'a> {
-    /// The λ of the design returned: the upper end of the bracket.
+    /// The λ of the design returned: the tightest λ its gain certifies at (ρ(A+BK)² rounded
+    /// up to `digits` significant digits, re-certified), or the bisection's end rounded up.
     pub upper: f64,
-    /// The largest λ found infeasible (or not certifiable): the minimum lies in (lower, upper].
-    pub lower: f64,
-    /// The bisection stops when upper − lower is below this.
+    /// The largest λ below `upper` at which the bisection found no design (null when the
+    /// gain certifies at or below every such λ). Not a proof of infeasibility unless
+    /// `lower_proven`.
+    pub lower: Option<f64>,
+    /// Whether no design exists at `lower`, proven by the theory (`lower_proof`); false:
+    /// `lower` is only where no solve certified.
+    pub lower_proven: bool,
+    /// The proof, when `lower_proven` (an uncontrollable mode outside √lower).
+    pub lower_proof: Option<&'a str>,
+    /// Where the bisection's last solve found no design (its bracket's lower end).
+    pub bisection_lower: f64,
+    /// The λ the bisection's design was solved at, before the tightening.
+    pub bisection_upper: f64,
+    /// Significant digits the bracket supports (`upper` is printed and the folder named with
+    /// these).
+    pub digits: usize,
+    /// The bisection stops when its bracket is narrower than this.
     pub tolerance: f64,
     /// Designs solved during the bisection.
     pub solves: usize,
@@ -519,6 +534,11 @@ impl<'a> MinLambdaReport<'a> {
         MinLambdaReport {
             upper: m.design.params.lambda,
             lower: m.lower,
+            lower_proven: m.lower_proof.is_some(),
+            lower_proof: m.lower_proof.as_deref(),
+            bisection_lower: m.bisection_lower,
+            bisection_upper: m.bisection_upper,
+            digits: m.digits,
             tolerance: m.tolerance,
             solves: m.solves,
             kind: m.kind,
@@ -529,19 +549,37 @@ impl<'a> MinLambdaReport<'a> {
     }
 }
 
-/// The one wording of a `--lambda min` result: "smallest λ under the limits: L (bracket
-/// (lo, hi], N solves); binding: …" with limits, else "smallest λ certified numerically: L
-/// (…); the infimum is 0 for this plant; add --u-max or input_limits for a real minimum".
+/// The one wording of a `--lambda min` result: "smallest λ found under the limits: L (the
+/// written gain certifies there; ρ(A+BK)² = …); no design found at λ = lo (not a proof …),
+/// N solves; binding: …" with limits, else "smallest λ certified numerically: L (…); the
+/// infimum is 0 for this plant; add --u-max or input_limits for a real minimum". λ is
+/// printed with the digits the bracket supports.
 pub fn min_lambda_meaning(plant: &Plant, m: &MinLambda) -> String {
-    let l = m.design.params.lambda;
-    let bracket = format!("bracket ({}, {l}], {} solves", m.lower, m.solves);
+    let l = crate::format::sig_digits(m.design.params.lambda, m.digits);
+    let rho2 = crate::format::sig_digits(m.design.certificate.spectral_radius.powi(2), m.digits + 2);
+    let lower = match (m.lower, &m.lower_proof) {
+        (None, _) => "the bisection found no λ below it without a design".to_string(),
+        (Some(lo), Some(proof)) => format!("infeasible at λ = {} (proven: {proof})", crate::format::shortest(lo)),
+        (Some(lo), None) => format!(
+            "no design found at λ = {} (not a proof of infeasibility: {})",
+            crate::format::sig_digits(lo, m.digits + 1),
+            match m.kind {
+                MinLambdaKind::Limited => "Clarabel's relaxation of the limits found no γ ≤ 1 there, to its accuracy",
+                MinLambdaKind::Numerical => "no solve certified there, though Theorem 1 is feasible for every λ above the infimum, docs/theory.md (d)",
+            }
+        ),
+    };
+    let bracket = format!(
+        "the written gain certifies at this λ, its ρ(A+BK)² = {rho2}; {lower}; {} solves",
+        m.solves
+    );
     match m.kind {
         MinLambdaKind::Limited => format!(
-            "smallest λ under the limits: {l} ({bracket}); binding: {}",
+            "smallest λ found under the limits: {l} ({bracket}); binding at the lower end (the invariant-ellipsoid bound of the limit over the x0 set, a sufficient condition, not the trajectory's own peak): {}",
             if m.binding.is_empty() {
                 "none found".to_string()
             } else {
-                m.binding.join(", ")
+                binding_with_peaks(plant, m)
             }
         ),
         MinLambdaKind::Numerical => {
@@ -557,6 +595,31 @@ pub fn min_lambda_meaning(plant: &Plant, m: &MinLambda) -> String {
             )
         }
     }
+}
+
+/// Each binding limit with the written response's own peak beside it, e.g. "input u
+/// (|u| ≤ 10 V): trajectory peak 4.50".
+fn binding_with_peaks(plant: &Plant, m: &MinLambda) -> String {
+    let Some(lp) = crate::ngd::certificate::LimitProblem::of(plant) else {
+        return m.binding.join(", ");
+    };
+    let peaks = m.design.certificate.limits.as_ref().map(|l| &l.peaks);
+    m.binding
+        .iter()
+        .map(|label| {
+            let which = lp.finite().into_iter().find(|w| &lp.label(*w) == label);
+            let peak = match (which, peaks) {
+                (Some(crate::ngd::certificate::Which::Input(i)), Some(p)) => p.inputs.get(i).copied(),
+                (Some(crate::ngd::certificate::Which::State(j)), Some(p)) => p.states.get(j).copied(),
+                _ => None,
+            };
+            match peak {
+                Some(p) => format!("{label}: trajectory peak {}", crate::format::sig_digits(p, 3)),
+                None => label.clone(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Serialises an optional matrix as an array of rows, or `null`.

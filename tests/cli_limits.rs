@@ -152,8 +152,15 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
     );
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("smallest λ under the limits: "), "{out}");
-    assert!(out.contains("binding: input u (|u| ≤ 10 V)"), "{out}");
+    assert!(
+        out.contains("smallest λ found under the limits: 0.8890 (the written gain certifies at this λ, its ρ(A+BK)² = 0.888903; no design found at λ = 0.88892 (not a proof of infeasibility"),
+        "{out}"
+    );
+    assert!(
+        out.contains("binding at the lower end (the invariant-ellipsoid bound of the limit over the x0 set, a sufficient condition, not the trajectory's own peak): input u (|u| ≤ 10 V): trajectory peak 4.50"),
+        "{out}"
+    );
+    assert!(dir.path().join("cli").exists() && out.contains("wrote cli"), "{out}");
     assert!(out.contains("limits: |u| <= 10 V; x0 set: [0, 0.1, 0, 0]"), "{out}");
     assert!(out.contains("with noise they are not guaranteed"), "{out}");
     assert!(!out.to_lowercase().contains("smallest feasible"), "{out}");
@@ -164,17 +171,27 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
     assert_eq!(b["binding"][0], "input u (|u| ≤ 10 V)");
     let (lo, hi) = (b["lower"].as_f64().unwrap(), b["upper"].as_f64().unwrap());
     assert_eq!(hi, s["lambda"].as_f64().unwrap());
-    // The final bracket: 1e-4·λ from the bisection, wider when λ was moved up (docs/solver.md).
+    // The bisection's bracket: 1e-4·λ, wider when λ was moved up (docs/solver.md); it
+    // supports 4 significant digits, and λ is the written gain's ρ² rounded up to them.
     let width = b["tolerance"].as_f64().unwrap();
-    assert!(
-        hi - lo <= width * (1.0 + 1e-12) && width <= 1e-3 * hi && lo < hi,
-        "({lo}, {hi}]"
+    let (b_lo, b_hi) = (
+        b["bisection_lower"].as_f64().unwrap(),
+        b["bisection_upper"].as_f64().unwrap(),
     );
-    // A real minimum, as quoted in the README: 0.88916 (the numerical one without limits is
-    // 0.0031). 1e-3 allows for the solver's accuracy at the bracket's ends.
-    assert!((hi - 0.88916).abs() < 1e-3, "{hi}");
-    // README's K ≈ [5.28, −44.99, 2.67, −3.74] and ρ = 0.9428, to 2 % (the solver's point at
-    // the bracket's end moves with the backend).
+    assert!(
+        (b_hi - b_lo - width).abs() <= 1e-15 && width <= 1e-3 * b_hi,
+        "({b_lo}, {b_hi}]"
+    );
+    assert_eq!(b["digits"], 4);
+    assert_eq!(b["lower_proven"], false);
+    assert!(b["lower_proof"].is_null());
+    assert!(lo == b_lo && lo < hi, "lower {lo}, upper {hi}");
+    let rho = s["closed_loop_eigenvalues"][0]["abs"].as_f64().unwrap_or(f64::NAN);
+    assert_eq!(hi, ngdctl::ngd::round_up(rho * rho, 4), "rho^2 = {}", rho * rho);
+    // The README's 0.8890 (the numerical minimum without limits is 0.030).
+    assert_eq!(hi, 0.889);
+    // README's K ≈ [5.28, −44.99, 2.67, −3.74] (3–4 significant digits) and ρ = 0.9428: to
+    // 0.2 %, the quoted digits' rounding with room for the backend (measured: within 1e-4).
     let k: Vec<f64> = s["gain"][0]
         .as_array()
         .unwrap()
@@ -182,10 +199,9 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
         .map(|v| v.as_f64().unwrap())
         .collect();
     for (got, quoted) in k.iter().zip([5.28, -44.99, 2.67, -3.74]) {
-        assert!((got - quoted).abs() <= 0.02 * quoted.abs(), "K {k:?}");
+        assert!((got - quoted).abs() <= 2e-3 * quoted.abs(), "K {k:?}");
     }
-    let rho = s["closed_loop_eigenvalues"][0]["abs"].as_f64().unwrap_or(f64::NAN);
-    assert!((rho - 0.9428).abs() < 1e-3, "rho {rho}");
+    assert!((rho - 0.9428).abs() < 1e-4, "rho {rho}");
     let c = &s["certificate"]["limits"];
     assert_eq!(c["passed"], true);
     assert_eq!(c["input_limits"][0], 10.0);
@@ -250,8 +266,14 @@ fn without_limits_min_lambda_is_called_numerical_and_never_smallest_feasible() {
     let s: Value = serde_json::from_str(&json).unwrap();
     assert_eq!(s["lambda_min_bisection"]["kind"], "numerical");
     assert_eq!(s["lambda_min_bisection"]["binding"], serde_json::json!([]));
-    // Where the numerics stop, as quoted in the README (0.0038): far below any real limit.
-    assert!(s["lambda"].as_f64().unwrap() < 0.01, "{}", s["lambda"]);
+    // Where the numerics stop, as quoted in the README (0.031 with the pure-Rust backend):
+    // far below any real limit, and its lower end is labelled as no proof.
+    assert!(s["lambda"].as_f64().unwrap() < 0.1, "{}", s["lambda"]);
+    assert!(
+        out.contains("(not a proof of infeasibility: no solve certified there, though Theorem 1 is feasible for every λ above the infimum, docs/theory.md (d))"),
+        "{out}"
+    );
+    assert_eq!(s["lambda_min_bisection"]["lower_proven"], false);
     assert!(s["certificate"].get("limits").is_none());
     let mut everything = out + &err + &json;
     for args in [
@@ -492,12 +514,14 @@ fn the_cart_example_binds_both_limits() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(
-        out.contains("binding: input force (|force| ≤ 5 N), state velocity (|velocity| ≤ 0.5 m/s)"),
+        out.contains("not the trajectory's own peak): input force (|force| ≤ 5 N): trajectory peak 4.65, state velocity (|velocity| ≤ 0.5 m/s): trajectory peak 0.300"),
         "{out}"
     );
     let s = summary(&dir.path().join("c/summary.json"));
     let lambda = s["lambda"].as_f64().unwrap();
-    assert!((lambda - 0.97717).abs() < 1e-3, "{lambda}");
+    // docs/plant-format.md's 0.97718, to the bracket's width (1e-4·λ).
+    assert!((lambda - 0.97718).abs() <= 1e-4 * lambda, "{lambda}");
+    assert_eq!(s["lambda_min_bisection"]["digits"], 5);
     let c = &s["certificate"]["limits"];
     assert_eq!(c["x0_checks"].as_array().unwrap().len(), 3);
     let p = ngdctl::plant::load(Some(&plant)).unwrap();

@@ -179,9 +179,17 @@ fn design_lambda_min_returns_a_certified_bracketed_design() {
     assert!(o.status.success(), "{}", text(&o).1);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let lambda = v["lambda"].as_f64().unwrap();
-    let lower = v["lambda_min_bisection"]["lower"].as_f64().unwrap();
-    assert!(lambda - lower <= 1e-6 && lambda < 0.99);
-    assert!(v["certificate"]["spectral_radius"].as_f64().unwrap() <= lambda.sqrt() + 1e-9);
+    let b = &v["lambda_min_bisection"];
+    let (lo, hi) = (
+        b["bisection_lower"].as_f64().unwrap(),
+        b["bisection_upper"].as_f64().unwrap(),
+    );
+    assert!(hi - lo <= 1e-6 && lambda < 0.99, "({lo}, {hi}], {lambda}");
+    // The reported λ: at most the bisection's end rounded up to the digits its 1e-6
+    // bracket supports, and ρ(A+BK) ≤ √λ for the written gain.
+    let digits = b["digits"].as_u64().unwrap() as usize;
+    assert!(lambda <= ngdctl::ngd::round_up(hi, digits), "{lambda} vs {hi}");
+    assert!(v["certificate"]["spectral_radius"].as_f64().unwrap() <= lambda.sqrt());
     let o = run_in(dir.path(), &["design", "--alpha", "0.018", "--lambda", "fast"]);
     assert_eq!(o.status.code(), Some(2));
 }

@@ -76,7 +76,7 @@ fn min_lambda_with_the_ipm_matches_cvxpy() {
         let first = &m.design.attempts[0];
         println!(
             "{name}: ngd-ipm first {lam:.6} (lower {:.6}, {} solves, first attempt {} {}), CVXPY ({lo:.6}, {hi:.6}]",
-            m.lower,
+            m.bisection_lower,
             m.solves,
             first.settings.label(),
             first.status
@@ -84,7 +84,7 @@ fn min_lambda_with_the_ipm_matches_cvxpy() {
         assert_eq!(m.kind, MinLambdaKind::Limited);
         assert!(m.design.certificate.passed);
         assert_eq!(m.binding, vec![format!("input u (|u| ≤ {} V)", p.limits.inputs[0])]);
-        let tol = (lam - m.lower) + (hi - lo) + 2e-4;
+        let tol = (lam - m.bisection_lower).abs() + (hi - lo) + 2e-4;
         assert!((lam - hi).abs() <= tol, "{name}: {lam} vs CVXPY {hi} (tol {tol})");
         assert!(lam > c["lambda_infeasible"].as_f64().unwrap());
         assert_eq!(first.settings.label(), "ipm", "{:?}", m.design.attempts);

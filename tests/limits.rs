@@ -116,7 +116,7 @@ fn min_lambda_under_a_shrinking_input_limit_never_decreases() {
         let l = m.design.params.lambda;
         println!(
             "u_max = {u} V: min lambda {l:.6} (lower {:.6}, tolerance {:.1e}), {} solves, {:.3} s, binding {:?}, {:?}, via {}",
-            m.lower,
+            m.bisection_lower,
             m.tolerance,
             m.solves,
             t0.elapsed().as_secs_f64(),
@@ -131,9 +131,12 @@ fn min_lambda_under_a_shrinking_input_limit_never_decreases() {
         // The bracket is (lower, λ] of width `tolerance`: 1e-4·λ from the bisection, or wider
         // when the design at its upper end did not certify (OpenBLAS at 10 V: 4.9e-4).
         assert!(
-            m.lower < l && (l - m.lower - m.tolerance).abs() <= 1e-15 && m.tolerance <= 1e-3 * l,
+            m.bisection_lower < m.bisection_upper
+                && (m.bisection_upper - m.bisection_lower - m.tolerance).abs() <= 1e-15
+                && m.tolerance <= 1e-3 * l
+                && l <= ngd::round_up(m.bisection_upper, m.digits),
             "{} {l} {}",
-            m.lower,
+            m.bisection_lower,
             m.tolerance
         );
         if let Some((prev, tol)) = last {
@@ -212,17 +215,18 @@ fn min_lambda_for_random_plants_is_certified_and_its_lower_end_infeasible() {
         let l = m.design.params.lambda;
         println!(
             "seed {seed}: u_max {:.4}, min lambda {l:.6}, lower {:.6}, tolerance {:.1e}, {} solves, binding {:?}",
-            p.limits.inputs[0], m.lower, m.tolerance, m.solves, m.binding
+            p.limits.inputs[0], m.bisection_lower, m.tolerance, m.solves, m.binding
         );
         assert!(m.design.certificate.passed && m.design.certificate.limits.as_ref().unwrap().passed);
         assert!(
-            (l - m.lower - m.tolerance).abs() <= 1e-15,
+            (m.bisection_upper - m.bisection_lower - m.tolerance).abs() <= 1e-15
+                && l <= ngd::round_up(m.bisection_upper, m.digits),
             "{} {l} {}",
-            m.lower,
+            m.bisection_lower,
             m.tolerance
         );
-        if m.lower > 0.0 {
-            let e = ngd::design(&p, NgdParams::new(ALPHA, m.lower).unwrap(), &opts).unwrap_err();
+        if let Some(lo) = m.lower {
+            let e = ngd::design(&p, NgdParams::new(ALPHA, lo).unwrap(), &opts).unwrap_err();
             assert!(matches!(e, Error::Infeasible(_)), "seed {seed}: {e}");
             assert!(e.to_string().contains("input u1"), "{e}");
         }

@@ -103,10 +103,10 @@ fn ours(c: &Case) -> MinLambda {
 fn compare(c: &Case) -> (f64, f64) {
     let m = ours(c);
     let lam = m.design.params.lambda;
-    let (ours_br, cvx_br) = (lam - m.lower, c.hi - c.lo);
+    let (ours_br, cvx_br) = (lam - m.bisection_lower, c.hi - c.lo);
     eprintln!(
         "{}: ours {lam:.6} (lower {:.6}, {} solves, binding {:?}); CVXPY [{:.6}, {:.6}], infeasible at {:?}",
-        c.name, m.lower, m.solves, m.binding, c.lo, c.hi, c.infeasible_at
+        c.name, m.bisection_lower, m.solves, m.binding, c.lo, c.hi, c.infeasible_at
     );
     if let Some(inf) = c.infeasible_at {
         assert!(lam > inf, "{}: ours {lam} at or below CVXPY's infeasible {inf}", c.name);
@@ -187,7 +187,7 @@ fn min_lambda_never_falls_as_the_input_limit_shrinks() {
         .iter()
         .map(|n| {
             let m = ours(&case(n));
-            (m.design.params.lambda, m.design.params.lambda - m.lower)
+            (m.design.params.lambda, m.design.params.lambda - m.bisection_lower)
         })
         .collect();
     for w in lams.windows(2) {

@@ -130,10 +130,10 @@ fn c_lqr_gain_with_real_poles_certifies_when_sqrt_lambda_covers_rho() {
 }
 
 /// Fastest contraction (docs/theory.md (d), numbers quoted there to their printed
-/// precision): Clarabel alone (the fallback off) stops at λ = 0.52, 0.55, 0.48 for
+/// precision): Clarabel alone (the fallback off) stops at λ = 0.50, 0.55, 0.47 for
 /// α = 0.01, 0.018, 0.025, a λ that differs between α values although the feasible set does
-/// not; with the solver-free pole-placement fallback the bisection reaches 0.0040, 0.0031,
-/// 0.0038. Every result is certified with its bracket within tolerance. A pole-placement
+/// not; with the solver-free pole-placement fallback the bisection reaches 0.0299, 0.0309,
+/// 0.0285 (where κ(Y) ≈ 1e15 leaves no margin above the certificate's rounding bounds). Every result is certified with its bracket within tolerance. A pole-placement
 /// gain with ρ² = 0.25 certifies independently.
 #[test]
 fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
@@ -145,14 +145,15 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
         ..Default::default()
     };
     for (alpha, solver_alone, with_fallback) in [
-        (0.01, "0.52", "0.0040"),
-        (0.018, "0.55", "0.0031"),
-        (0.025, "0.48", "0.0038"),
+        (0.01, "0.50", "0.0299"),
+        (0.018, "0.55", "0.0309"),
+        (0.025, "0.47", "0.0285"),
     ] {
         for (opts, want) in [(&alone, solver_alone), (&ngd::DesignOptions::default(), with_fallback)] {
             let a = ngd::min_lambda(&p, alpha, opts).unwrap();
             let l = a.design.params.lambda;
-            assert!(l - a.lower <= ngd::MIN_LAMBDA_TOL);
+            assert!(a.bisection_upper - a.bisection_lower <= ngd::MIN_LAMBDA_TOL);
+            assert!(l <= ngd::round_up(a.bisection_upper, a.digits));
             assert!(a.design.certificate.passed);
             assert!(a.design.certificate.spectral_radius <= l.sqrt() + 1e-9);
             let shown = if want.len() == 4 {
@@ -174,11 +175,14 @@ fn min_lambda_is_certified_and_approaches_zero_for_a_controllable_plant() {
             } else {
                 assert_eq!(shown, want, "alpha {alpha}, fallback {}: {l}", opts.fallback);
             }
-            assert_eq!(
-                a.design.attempts.last().unwrap().from_solver(),
-                !opts.fallback,
-                "alpha {alpha}"
-            );
+            // The gain comes from a pole placement exactly when the fallback is on (the
+            // final attempt may be the eigenvector construction that re-certifies that gain
+            // at the rounded λ).
+            let placed = a.design.attempts.iter().any(|t| {
+                t.certified == Some(true)
+                    && matches!(&t.settings, ngd::Step::Construction(c) if c.method == "pole placement")
+            });
+            assert_eq!(placed, opts.fallback, "alpha {alpha}: {:?}", a.design.attempts);
         }
     }
     let k = ackermann(&p.a, &p.b, &[0.5, 0.4, 0.3, 0.2]);

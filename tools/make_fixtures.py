@@ -784,7 +784,8 @@ def make_limits(outdir):
 # The common constraints T(alpha, lambda): Z := A Y + B F with Z = Z^T (upper-triangle
 # equalities), (L1) [[lam (1 - delta) Y, Z], [Z, Y]] >= 0, (LW) (Y - Z)/(2 alpha) - (1 + delta) W >= 0;
 # the limits (X0), (U), (S) of docs/theory.md (e); cost adds X, (C) [[Y - (1 + delta) W, Z], [Z, Y]] >= 0,
-# (X); effort adds gamma, (G).
+# (X); effort adds gamma, (G). Every limit carries the margin too: (X0) x0' Y^-1 x0 <= 1 - delta,
+# (U) f_i Y^-1 f_i' <= (1 - delta) u_i^2, (S) Y_jj <= (1 - delta) x_j^2.
 # OBJ_DELTA is the relative margin of the objective programs and matches ngdctl's
 # ngd::sdp::OBJECTIVE_MARGIN (src/ngd/sdp.rs, build_objective): lambda (1 - delta) in (L1), (1 + delta) W
 # in (LW) and (C), so that the programs here are exactly the ones ngdctl solves. It enters every program
@@ -883,15 +884,18 @@ class ObjProgram:
             out.append(("C", _blk([[Y - (1 + OBJ_DELTA) * self.W, Z], [Z, Y]], lib)))
             out.append(("X", _blk([[e, F], [F.T, Y]], lib)))
         if self.use_limits:
+            # OBJ_DELTA on the limits too: x0' Y^-1 x0 <= 1 - delta, f_i Y^-1 f_i' <= (1 - delta) u^2,
+            # Y_jj <= (1 - delta) x^2 (ngd::sdp::build_objective).
+            shrink = 1 - OBJ_DELTA
             for l, x0 in enumerate(self.x0s):
                 c = x0.reshape(-1, 1)
-                out.append((f"X0_{l}", _blk([[one, c.T], [c, Y]], lib)))
+                out.append((f"X0_{l}", _blk([[shrink * one, c.T], [c, Y]], lib)))
             for i in range(m):
                 if np.isfinite(self.u_max[i]):
                     f = F[i:i + 1, :]
-                    out.append((f"U_{i}", _blk([[self.u_max[i] ** 2 * one, f], [f.T, Y]], lib)))
+                    out.append((f"U_{i}", _blk([[shrink * self.u_max[i] ** 2 * one, f], [f.T, Y]], lib)))
             for j, (h, xb) in enumerate(self.H):
-                out.append((f"S_{j}", xb ** 2 - h @ Y @ h))
+                out.append((f"S_{j}", shrink * xb ** 2 - h @ Y @ h))
         if self.kind == "effort":
             g = cp.reshape(e, (1, 1), order="C") if lib is cp else np.array([[e]])
             for i in range(m):

@@ -207,8 +207,16 @@ pub fn objective_text(plant: &Plant, d: &NgdDesign) -> String {
     };
     let mut s = format!("objective: {} ({})\n", a.objective, crate::report::OPTIMUM_MEANING);
     if let Some(c) = &a.cost {
+        s += &match c.bound_proven {
+            true => "  guaranteed stationary cost".to_string(),
+            false => format!(
+                "  stationary cost bound NOT PROVEN for the written numbers ((C) min eigenvalue {} < rounding bound {}):",
+                crate::format::sci(c.bound_lmi_min_eig),
+                crate::format::sci(c.bound_lmi_rounding)
+            ),
+        };
         s += &format!(
-            "  guaranteed stationary cost E[x'Qx + 2x'Nu + u'Ru] <= {} (the bound minimised; {}x the true cost)\n  true stationary cost of this gain (from Sigma_inf): {}\n  LQR optimum for the same weights, tr(P W): {}; price of the NGD structure (true / LQR): {}\n",
+            " E[x'Qx + 2x'Nu + u'Ru] <= {} (the bound minimised; {}x the true cost)\n  true stationary cost of this gain (from Sigma_inf): {}\n  LQR optimum for the same weights, tr(P W): {}; price of the NGD structure (true / LQR): {}\n",
             crate::format::sig(c.bound),
             crate::format::sig(c.bound_over_true),
             crate::format::sig(c.true_cost),

@@ -14,17 +14,29 @@ use serde::Serialize;
 pub struct Tolerances {
     /// ‖AY + BF − Y + 2αΣ‖_F / (‖A‖‖Y‖ + ‖B‖‖F‖ + ‖Y‖ + 2α‖Σ‖) (Frobenius norms).
     pub equality: f64,
-    /// λ_min(D^-½·block·D^-½) ≥ −lmi for each of the three LMIs, D = the block's diagonal
-    /// (see [`scaled_min_eigenvalue`]).
+    /// λ_min(D^-½·block·D^-½) ≥ τ − lmi for each LMI block (Theorem 1's three and the
+    /// limits'), D = the block's diagonal and τ its floating-point rounding bound
+    /// ([`scaled_psd`]). The default 0 makes a pass a proof that the block built from the
+    /// written numbers is positive semidefinite; a positive value accepts a deficit (only for
+    /// judging reference points, never a default).
     pub lmi: f64,
-    /// ρ(A + BK) ≤ √λ + spectral_radius.
+    /// The constant c of the eigensolver's backward error c·d·ε·‖X‖ in every rounding bound
+    /// ([`rounding_bound`]).
+    pub psd_rounding_factor: f64,
+    /// ρ̂(A + BK) ≤ √λ + spectral_radius − b, b the Bauer–Fike bound on the error of the
+    /// computed eigenvalues (see [`Tolerances::eigen_identity`]); the default 0 asks for
+    /// ρ ≤ √λ beyond rounding.
     pub spectral_radius: f64,
     /// max |Im λᵢ(A + BK)| ≤ imaginary·max(1, ρ(A + BK)).
     pub imaginary: f64,
-    /// max |λᵢ(A+BK) − (1 − 2α λᵢ(ΣP))| ≤ eigen_identity + rounding, where rounding is
-    /// the Bauer–Fike bound on the eigenvalue error of A+BK from floating point,
-    /// `eigen_rounding_factor`·ε·√κ₂(Y)·max(1, ‖A+BK‖₂) (A+BK's eigenvector matrix
-    /// Y^½Q has condition number √κ₂(Y)).
+    /// max |λᵢ(A+BK) − (1 − 2α λᵢ(ΣP))| ≤ eigen_identity + e_b + rounding, where e_b is the
+    /// basis error ‖L⁻¹(A+BK)L − (I − 2αL⁻¹ΣL⁻ᵀ)‖₂ (Y = LLᵀ; Bauer–Fike for the symmetric
+    /// I − 2αL⁻¹ΣL⁻ᵀ) and rounding is the Bauer–Fike bound on the eigenvalue error of A+BK from
+    /// floating point,
+    /// `eigen_rounding_factor`·ε·√κ₂(Ŷ)·max(1, ‖D⁻¹(A+BK)D‖₂) with Ŷ = D⁻¹YD⁻¹, D the powers
+    /// of two nearest √diag(Y) (the eigenvalues are computed from D⁻¹(A+BK)D, whose
+    /// eigenvector matrix D⁻¹Y^½Q has condition number √κ₂(Ŷ)). The same bound b is taken
+    /// off √λ in the spectral-radius check.
     pub eigen_identity: f64,
     /// See [`Tolerances::eigen_identity`].
     pub eigen_rounding_factor: f64,
@@ -44,8 +56,9 @@ impl Default for Tolerances {
     fn default() -> Self {
         Tolerances {
             equality: 1e-9,
-            lmi: 1e-9,
-            spectral_radius: 1e-9,
+            lmi: 0.0,
+            psd_rounding_factor: 10.0,
+            spectral_radius: 0.0,
             imaginary: 1e-9,
             eigen_identity: 1e-8,
             eigen_rounding_factor: 1e3,
@@ -164,6 +177,9 @@ pub struct Residuals {
     pub equality_residual: f64,
     /// λ_min(D^-½·block·D^-½) of the three LMI blocks (as [`Tolerances::lmi`]).
     pub lmi_min_eig_scaled: [f64; 3],
+    /// The rounding bound τ of each (scaled) block ([`rounding_bound`]): a block is proven
+    /// positive semidefinite when its scaled minimum eigenvalue is at least τ.
+    pub lmi_rounding: [f64; 3],
     /// max over Y, Σ, M of ‖X − Xᵀ‖_F / ‖X‖_F.
     pub asymmetry: f64,
 }
@@ -181,6 +197,9 @@ pub struct Certificate {
     /// block's diagonal: each block judged in its own units, so a large ‖M‖ cannot hide a
     /// violation in Σ − W.
     pub lmi_min_eig_scaled: [f64; 3],
+    /// The rounding bound τ of each scaled block ([`rounding_bound`]): each block built from
+    /// the written numbers is proven positive semidefinite by λ_min(scaled) ≥ τ.
+    pub lmi_rounding: [f64; 3],
     /// λ_min of the same blocks, unscaled.
     pub lmi_min_eig: [f64; 3],
     /// The same residuals at the point before polishing (the solver's or the
@@ -352,38 +371,44 @@ pub fn evaluate_limits(
     tol: &Tolerances,
 ) -> Result<LimitCertificate> {
     let n = v.y.nrows();
-    let bordered = |corner: f64, row: &dyn Fn(usize) -> f64| {
+    let bordered = |corner: f64, row: &dyn Fn(usize) -> f64, y: &DMatrix<f64>| {
         DMatrix::from_fn(n + 1, n + 1, |r, c| match (r, c) {
             (0, 0) => corner,
             (0, j) => row(j - 1),
             (i, 0) => row(i - 1),
-            (i, j) => v.y[(i - 1, j - 1)],
+            (i, j) => y[(i - 1, j - 1)],
         })
+    };
+    let y_abs = v.y.abs();
+    // The block from the written numbers, proven PSD when λ̂_min ≥ τ ([`scaled_psd`]).
+    let psd = |name: String, x: DMatrix<f64>, mag: DMatrix<f64>| -> Result<Check> {
+        let (e, tau) = scaled_psd(&x, &mag, tol.psd_rounding_factor)?;
+        Ok(Check::new(name, e, Relation::AtLeast, tau - tol.lmi))
     };
     let mut x0_checks = Vec::new();
     for (p, x) in lp.x0.iter().enumerate() {
-        let e = scaled_min_eigenvalue(&bordered(1.0, &|j| x[j]))?;
         let name = format!(
             "x0 point {} inside: [[1, x0^T], [x0, Y]] min eigenvalue (scaled)",
             p + 1
         );
-        x0_checks.push(Check::new(name, e, Relation::AtLeast, -tol.lmi));
+        let (blk, mag) = (bordered(1.0, &|j| x[j], &v.y), bordered(1.0, &|j| x[j].abs(), &y_abs));
+        x0_checks.push(psd(name, blk, mag)?);
     }
     let mut input_checks = Vec::new();
     for (i, u) in lp.limits.finite_inputs() {
-        let e = scaled_min_eigenvalue(&bordered(u * u, &|j| v.f[(i, j)]))?;
         let name = format!(
             "{}: [[u^2, f_i], [f_i^T, Y]] min eigenvalue (scaled)",
             lp.label(Which::Input(i))
         );
-        input_checks.push(Check::new(name, e, Relation::AtLeast, -tol.lmi));
+        let blk = bordered(u * u, &|j| v.f[(i, j)], &v.y);
+        input_checks.push(psd(name, blk, bordered(u * u, &|j| v.f[(i, j)].abs(), &y_abs))?);
     }
     let mut state_checks = Vec::new();
     for (j, x) in lp.limits.finite_states() {
         let yjj = v.y[(j, j)];
-        let e = scaled_min_eigenvalue(&DMatrix::from_row_slice(2, 2, &[x * x, yjj, yjj, yjj]))?;
+        let blk = DMatrix::from_row_slice(2, 2, &[x * x, yjj, yjj, yjj]);
         let name = format!("{}: Y_jj <= x^2, min eigenvalue (scaled)", lp.label(Which::State(j)));
-        state_checks.push(Check::new(name, e, Relation::AtLeast, -tol.lmi));
+        state_checks.push(psd(name, blk.clone(), blk.abs())?);
     }
     let peaks = crate::limits::peaks(closed_loop, k, lp.x0);
     let input_ratios = peaks.input_ratios(lp.limits);
@@ -446,11 +471,35 @@ pub struct Evaluation {
 /// T (a change of units, e.g. the balancing); the scaled block has a unit diagonal (its
 /// eigenvalues sum to its size), so a fixed tolerance means the same for every block.
 pub fn scaled_min_eigenvalue(x: &DMatrix<f64>) -> Result<f64> {
+    Ok(scaled_psd(x, &x.abs(), DEFAULT_PSD_ROUNDING)?.0)
+}
+
+/// The default [`Tolerances::psd_rounding_factor`].
+pub const DEFAULT_PSD_ROUNDING: f64 = 10.0;
+
+/// The floating-point bound τ = (c·d + 3)·ε·‖|X|‖_F on |λ̂_min − λ_min| for a symmetric d×d
+/// matrix X formed in floating point from exact numbers, `mag_fro` = ‖|X|‖_F with |X| the
+/// entrywise sum of the magnitudes of the terms forming each entry (e.g. |Y| + 2α|Σ| for
+/// Z = Y − 2αΣ). By Weyl's theorem the computed smallest eigenvalue is within ‖E‖₂ of the
+/// exact one for any symmetric perturbation E; here E is the formation and scaling error
+/// (at most three roundings per entry, ≤ 3ε|X| entrywise) plus the symmetric eigensolver's
+/// backward error (≤ c·d·ε·‖X‖₂ for Householder tridiagonalisation and implicit QR), and
+/// ‖·‖₂ ≤ ‖·‖_F. So λ̂_min ≥ τ proves λ_min ≥ 0 for the exact matrix, up to the constant
+/// c of the backward-error model ([`Tolerances::psd_rounding_factor`]).
+pub fn rounding_bound(mag_fro: f64, d: usize, c: f64) -> f64 {
+    (c * d as f64 + 3.0) * linalg::EPS * mag_fro
+}
+
+/// (λ̂_min(D^-½ X D^-½), τ) for the symmetric block X with entry magnitudes `mag`
+/// (as in [`rounding_bound`]), both in the scaled units of [`scaled_min_eigenvalue`]:
+/// λ̂ ≥ τ proves the exact block positive semidefinite.
+pub fn scaled_psd(x: &DMatrix<f64>, mag: &DMatrix<f64>, c: f64) -> Result<(f64, f64)> {
     let n = x.nrows();
     let dmax = (0..n).map(|i| x[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let d: Vec<f64> = (0..n).map(|i| 1.0 / x[(i, i)].max(1e-300 * dmax).sqrt()).collect();
     let scaled = DMatrix::from_fn(n, n, |i, j| x[(i, j)] * d[i] * d[j]);
-    linalg::min_eigenvalue_sym(&scaled)
+    let mag = DMatrix::from_fn(n, n, |i, j| mag[(i, j)] * d[i] * d[j]);
+    Ok((linalg::min_eigenvalue_sym(&scaled)?, rounding_bound(mag.norm(), n, c)))
 }
 
 /// max over the matrices of ‖X − Xᵀ‖_F / ‖X‖_F (0 for zero matrices).
@@ -460,29 +509,43 @@ fn asymmetry(xs: &[&DMatrix<f64>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The three LMI blocks of Theorem 1 at a point.
-fn blocks(pb: &Problem, v: &Variables) -> [DMatrix<f64>; 3] {
+/// The three LMI blocks of Theorem 1 at a point, each with its entry magnitudes (the
+/// sum of |terms| forming each entry, for [`rounding_bound`]).
+fn blocks(pb: &Problem, v: &Variables) -> [(DMatrix<f64>, DMatrix<f64>); 3] {
     let z = &v.y - &v.sigma * (2.0 * pb.alpha);
+    let (y, s, m) = (v.y.abs(), v.sigma.abs(), v.m.abs());
+    let zm = &y + &s * (2.0 * pb.alpha);
     [
-        linalg::block2(&(&v.y * pb.lambda), &z, &z, &v.y),
-        linalg::block2(&(&v.sigma - pb.w), &z, &z, &v.m),
-        linalg::block2(&v.m, &v.y, &v.y, &v.sigma),
+        (
+            linalg::block2(&(&v.y * pb.lambda), &z, &z, &v.y),
+            linalg::block2(&(&y * pb.lambda), &zm, &zm, &y),
+        ),
+        (
+            linalg::block2(&(&v.sigma - pb.w), &z, &z, &v.m),
+            linalg::block2(&(&s + pb.w.abs()), &zm, &zm, &m),
+        ),
+        (
+            linalg::block2(&v.m, &v.y, &v.y, &v.sigma),
+            linalg::block2(&m, &y, &y, &s),
+        ),
     ]
 }
 
 /// The equality residual, scaled LMI minimum eigenvalues and asymmetry of a point as it is.
-pub fn residuals(pb: &Problem, v: &Variables) -> Result<Residuals> {
+/// `c` is [`Tolerances::psd_rounding_factor`].
+pub fn residuals(pb: &Problem, v: &Variables, c: f64) -> Result<Residuals> {
     let fro = |x: &DMatrix<f64>| x.norm();
     let (a, b) = (pb.a, pb.b);
     let resid = a * &v.y + b * &v.f - &v.y + &v.sigma * (2.0 * pb.alpha);
     let scale = fro(a) * fro(&v.y) + fro(b) * fro(&v.f) + fro(&v.y) + 2.0 * pb.alpha * fro(&v.sigma);
-    let mut lmi = [0.0; 3];
-    for (slot, blk) in lmi.iter_mut().zip(blocks(pb, v)) {
-        *slot = scaled_min_eigenvalue(&blk)?;
+    let (mut lmi, mut rounding) = ([0.0; 3], [0.0; 3]);
+    for (i, (blk, mag)) in blocks(pb, v).iter().enumerate() {
+        (lmi[i], rounding[i]) = scaled_psd(blk, mag, c)?;
     }
     Ok(Residuals {
         equality_residual: fro(&resid) / scale.max(f64::MIN_POSITIVE),
         lmi_min_eig_scaled: lmi,
+        lmi_rounding: rounding,
         asymmetry: asymmetry(&[&v.y, &v.sigma, &v.m]),
     })
 }
@@ -534,13 +597,30 @@ struct Spectrum {
     /// max |λᵢ(A+BK) − (1 − 2α λᵢ(ΣP))| after sorting, and the limit it is held to.
     identity_error: f64,
     identity_limit: f64,
+    /// The Bauer–Fike bound on the error of A+BK's computed eigenvalues (see
+    /// [`Tolerances::eigen_identity`]).
+    eigen_rounding: f64,
 }
 
 /// [`Spectrum`] of A + BK at the point, with the eigenvalue-identity limit of
-/// [`Tolerances::eigen_identity`] for κ₂(Y) = `y_condition`.
-fn spectrum(pb: &Problem, v: &Variables, k: &DMatrix<f64>, y_condition: f64, tol: &Tolerances) -> Result<Spectrum> {
+/// [`Tolerances::eigen_identity`]. The eigenvalues are those of D⁻¹(A+BK)D, D the powers of
+/// two nearest √diag(Y) (an exact similarity), whose eigenvector matrix D⁻¹Y^½Q has
+/// condition number √κ₂(D⁻¹YD⁻¹): the Bauer–Fike bound then does not grow with the plant's
+/// units.
+fn spectrum(pb: &Problem, v: &Variables, k: &DMatrix<f64>, tol: &Tolerances) -> Result<Spectrum> {
     let closed_loop = pb.a + pb.b * k;
-    let eigenvalues = linalg::eigenvalues(&closed_loop)?;
+    let n = closed_loop.nrows();
+    let d: Vec<f64> = (0..n)
+        .map(|i| match v.y[(i, i)] {
+            y if y > 0.0 && y.is_finite() => 2f64.powi(((0.5 * y.log2()).round() as i32).clamp(-1000, 1000)),
+            _ => 1.0,
+        })
+        .collect();
+    let scaled_loop = DMatrix::from_fn(n, n, |i, j| closed_loop[(i, j)] / d[i] * d[j]);
+    let scaled_y = DMatrix::from_fn(n, n, |i, j| v.y[(i, j)] / (d[i] * d[j]));
+    let y_eigs = linalg::sym_eigenvalues(&scaled_y)?;
+    let scaled_condition = y_eigs[n - 1] / y_eigs[0];
+    let eigenvalues = linalg::eigenvalues(&scaled_loop)?;
     let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
     let max_imag = eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
     let (sigma_p, basis_error) = symmetric_basis(&v.y, &v.sigma, &closed_loop, pb.alpha)?;
@@ -554,8 +634,11 @@ fn spectrum(pb: &Problem, v: &Variables, k: &DMatrix<f64>, y_condition: f64, tol
         .zip(&predicted)
         .map(|(z, p)| (z - Complex::new(*p, 0.0)).norm())
         .fold(0.0, f64::max);
-    let identity_limit = tol.eigen_identity
-        + tol.eigen_rounding_factor * linalg::EPS * y_condition.abs().sqrt() * linalg::norm2(&closed_loop)?.max(1.0);
+    let eigen_rounding =
+        tol.eigen_rounding_factor * linalg::EPS * scaled_condition.abs().sqrt() * linalg::norm2(&scaled_loop)?.max(1.0);
+    // Bauer–Fike in the basis L (Y = LLᵀ): L⁻¹(A+BK)L = S + E with S = I − 2αL⁻¹ΣL⁻ᵀ
+    // symmetric, so every eigenvalue of A+BK is within ‖E‖₂ (the basis error) of one of S.
+    let identity_limit = tol.eigen_identity + eigen_rounding + basis_error;
     Ok(Spectrum {
         closed_loop,
         eigenvalues,
@@ -566,6 +649,7 @@ fn spectrum(pb: &Problem, v: &Variables, k: &DMatrix<f64>, y_condition: f64, tol
         basis_error,
         identity_error,
         identity_limit,
+        eigen_rounding,
     })
 }
 
@@ -576,7 +660,7 @@ fn theorem_checks(
     pb: &Problem,
     raw: &Residuals,
     gain_consistency: f64,
-    y_min_eig: f64,
+    (y_min_eig, y_rounding): (f64, f64),
     sp: &Spectrum,
     stationary_exists: bool,
     tol: &Tolerances,
@@ -590,10 +674,13 @@ fn theorem_checks(
     );
     // A limit beyond a fraction of the eigenvalues it guards cannot tell a right spectrum
     // from a wrong one: say so (κ(Y) and the basis error are reported beside it).
+    // An uninformative check proves nothing, so it does not pass.
     if sp.identity_limit.is_nan() || sp.identity_limit > tol.informative_fraction * sp.spectral_radius {
         eigen_check.informative = false;
+        eigen_check.passed = false;
     }
     let [l1, l2, l3] = raw.lmi_min_eig_scaled;
+    let [t1, t2, t3] = raw.lmi_rounding.map(|t| t - tol.lmi);
     let rho = sp.spectral_radius;
     let mut stationary = Check::new("stationary covariance exists (rho < 1)", rho, Below, 1.0);
     stationary.passed &= stationary_exists;
@@ -604,14 +691,9 @@ fn theorem_checks(
             AtMost,
             tol.equality,
         ),
-        Check::new("LMI 1 [[λY, Z], [Z, Y]] min eigenvalue (scaled)", l1, AtLeast, -tol.lmi),
-        Check::new(
-            "LMI 2 [[Σ−W, Z], [Z, M]] min eigenvalue (scaled)",
-            l2,
-            AtLeast,
-            -tol.lmi,
-        ),
-        Check::new("LMI 3 [[M, Y], [Y, Σ]] min eigenvalue (scaled)", l3, AtLeast, -tol.lmi),
+        Check::new("LMI 1 [[λY, Z], [Z, Y]] min eigenvalue (scaled)", l1, AtLeast, t1),
+        Check::new("LMI 2 [[Σ−W, Z], [Z, M]] min eigenvalue (scaled)", l2, AtLeast, t2),
+        Check::new("LMI 3 [[M, Y], [Y, Σ]] min eigenvalue (scaled)", l3, AtLeast, t3),
         Check::new(
             "Y, Sigma, M symmetric: max ||X - X^T||/||X||",
             raw.asymmetry,
@@ -624,12 +706,17 @@ fn theorem_checks(
             AtMost,
             tol.gain_consistency,
         ),
-        Check::new("Y positive definite: min eigenvalue", y_min_eig, Above, 0.0),
+        Check::new(
+            "Y positive definite: min eigenvalue (scaled)",
+            y_min_eig,
+            AtLeast,
+            y_rounding,
+        ),
         Check::new(
             "spectral radius of A+BK vs sqrt(lambda)",
             rho,
             AtMost,
-            pb.lambda.sqrt() + tol.spectral_radius,
+            pb.lambda.sqrt() + tol.spectral_radius - sp.eigen_rounding,
         ),
         Check::new(
             "real spectrum: max |Im eig(A+BK)|",
@@ -654,15 +741,16 @@ pub fn evaluate_with_limits(
 ) -> Result<Evaluation> {
     let n = pb.a.nrows();
     let (s, w) = (&v.sigma, pb.w);
-    let raw = residuals(pb, v)?;
+    let raw = residuals(pb, v, tol.psd_rounding_factor)?;
     let mut lmi_min_eig = [0.0; 3];
-    for (slot, blk) in lmi_min_eig.iter_mut().zip(blocks(pb, v)) {
+    for (slot, (blk, _)) in lmi_min_eig.iter_mut().zip(blocks(pb, v)) {
         *slot = linalg::min_eigenvalue_sym(&blk)?;
     }
     let gain_consistency = (&v.f - k * &v.y).norm() / (k.norm() * v.y.norm()).max(f64::MIN_POSITIVE);
     let y_eigs = linalg::sym_eigenvalues(&v.y)?;
     let (y_min_eig, y_condition) = (y_eigs[0], y_eigs[n - 1] / y_eigs[0]);
-    let sp = spectrum(pb, v, k, y_condition, tol)?;
+    let y_scaled = scaled_psd(&v.y, &v.y.abs(), tol.psd_rounding_factor)?;
+    let sp = spectrum(pb, v, k, tol)?;
     let stationary = linalg::dlyap(&sp.closed_loop, w).unwrap_or_else(|_| DMatrix::from_element(n, n, f64::NAN));
     let sigma_minus_min = match linalg::all_finite(&stationary) {
         true => linalg::min_eigenvalue_sym(&(s - &stationary))?,
@@ -672,7 +760,7 @@ pub fn evaluate_with_limits(
         pb,
         &raw,
         gain_consistency,
-        y_min_eig,
+        y_scaled,
         &sp,
         linalg::all_finite(&stationary),
         tol,
@@ -688,6 +776,7 @@ pub fn evaluate_with_limits(
             checks,
             equality_residual: raw.equality_residual,
             lmi_min_eig_scaled: raw.lmi_min_eig_scaled,
+            lmi_rounding: raw.lmi_rounding,
             lmi_min_eig,
             before_polish: None,
             asymmetry: raw.asymmetry,

@@ -370,7 +370,11 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
     Ok(MinLambda {
         method: limited_method(opts.solver),
         design,
-        lower: lo,
+        lower: Some(lo),
+        lower_proof: None,
+        bisection_lower: f64::NAN,
+        bisection_upper: f64::NAN,
+        digits: 17,
         solves,
         tolerance: hi - lo,
         kind: MinLambdaKind::Limited,

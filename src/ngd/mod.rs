@@ -357,10 +357,24 @@ pub fn certify_gain(plant: &Plant, k: &DMatrix<f64>, params: NgdParams, opts: &D
 pub struct MinLambda {
     /// How each λ was decided and which solver the design came from, one sentence.
     pub method: String,
-    /// The design at the smallest certified λ.
+    /// The design at the smallest certified λ: the tightest λ the written gain certifies
+    /// at, rounded up to [`MinLambda::digits`] significant digits ([`tighten`]).
     pub design: NgdDesign,
-    /// Largest λ found infeasible (or uncertifiable): the minimum lies in (lower, design λ].
-    pub lower: f64,
+    /// The largest λ at which the bisection found no design, when it lies below the
+    /// design's λ (None when the written gain certifies at or below it). Not an
+    /// infeasibility proof unless [`MinLambda::lower_proof`] says so.
+    pub lower: Option<f64>,
+    /// Why no design exists at `lower`, when the theory proves it (an uncontrollable mode
+    /// outside √lower, docs/theory.md (d)); None: `lower` is only where no solve certified.
+    pub lower_proof: Option<String>,
+    /// The bisection's own bracket (bisection_lower, bisection_upper]: where its last solve
+    /// found no design, and the λ its design was solved at, before [`tighten`].
+    pub bisection_lower: f64,
+    /// See [`MinLambda::bisection_lower`].
+    pub bisection_upper: f64,
+    /// Significant digits the bracket supports: λ is printed, and the folder named, with
+    /// these (the bracket's width is at least one unit of the last digit).
+    pub digits: usize,
     /// Number of designs solved during the bisection.
     pub solves: usize,
     /// The width of the final bracket (lower, design λ]. Without limits the bisection's stop
@@ -402,9 +416,109 @@ pub const MAX_LAMBDA: f64 = 1.0 - 1e-9;
 ///
 /// With limits this is [`limited::min_lambda`]: a real minimum, [`MinLambdaKind::Limited`].
 pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<MinLambda> {
-    if plant.limits.is_active() {
-        return limited::min_lambda(plant, alpha, opts);
+    let m = match plant.limits.is_active() {
+        true => limited::min_lambda(plant, alpha, opts)?,
+        false => numerical_min_lambda(plant, alpha, opts)?,
+    };
+    tighten(plant, alpha, opts, m)
+}
+
+/// Significant digits that resolve a bracket of width `width` at `value`: the last one
+/// has the unit of the largest power of ten ≤ width.
+pub fn bracket_digits(value: f64, width: f64) -> usize {
+    if !(value > 0.0 && width > 0.0 && value.is_finite() && width.is_finite()) {
+        return 17;
     }
+    let d = value.log10().floor() - width.log10().floor() + 1.0;
+    d.clamp(1.0, 17.0) as usize
+}
+
+/// The smallest decimal with `digits` significant digits that is ≥ x (x > 0), as the f64
+/// nearest to it, moved up by one unit of the last digit if that rounded below x.
+pub fn round_up(x: f64, digits: usize) -> f64 {
+    let e = x.log10().floor() as i32;
+    let p = digits as i32 - 1 - e;
+    let mut c = (x * 10f64.powi(p)).ceil();
+    loop {
+        let v: f64 = format!("{c}e{}", -p).parse().unwrap_or(x);
+        if v >= x {
+            return v;
+        }
+        c += 1.0;
+    }
+}
+
+/// The reported end of a bisection, the first that certifies of: the written gain at
+/// ρ(A+BK)² rounded up to the bracket's digits, then at the bisection's λ rounded up
+/// ([`certify_gain`], for the same K), then the design's own point at that rounded λ (it
+/// satisfies Theorem 1 and the limits at every larger λ, up to rounding); when none does,
+/// the bisection's design as it is, with its λ's every digit ([`MinLambda::digits`] 17).
+/// The lower end is kept only below the reported λ, and is proven only by the theory
+/// ([`feasibility`]).
+fn tighten(plant: &Plant, alpha: f64, opts: &DesignOptions, mut m: MinLambda) -> Result<MinLambda> {
+    let hi = m.design.params.lambda;
+    m.bisection_upper = hi;
+    m.bisection_lower = m.lower.unwrap_or(0.0);
+    m.digits = bracket_digits(hi, m.tolerance);
+    let rho2 = round_up(
+        m.design.certificate.spectral_radius.powi(2).max(f64::MIN_POSITIVE),
+        m.digits,
+    );
+    let at_hi = round_up(hi, m.digits).min(MAX_LAMBDA);
+    let mut found = None;
+    for lambda in [rho2, at_hi] {
+        if found.is_some() || lambda > at_hi || lambda < hi && lambda != rho2 {
+            continue;
+        }
+        if let Ok(mut d) = certify_gain(plant, &m.design.k, NgdParams::new(alpha, lambda)?, opts) {
+            let mut attempts = m.design.attempts.clone();
+            attempts.append(&mut d.attempts);
+            d.attempts = attempts;
+            found = Some(d);
+        }
+    }
+    if found.is_none() && at_hi >= hi {
+        let v = Variables {
+            y: m.design.y.clone(),
+            f: m.design.f.clone(),
+            sigma: m.design.sigma.clone(),
+            m: m.design.m.clone(),
+        };
+        if let Ok(point) = certify(
+            plant,
+            NgdParams::new(alpha, at_hi)?,
+            v,
+            Some(&m.design.k),
+            &opts.tolerances,
+        ) {
+            let d = &m.design;
+            found = Some(NgdDesign::new(
+                point,
+                d.attempts.clone(),
+                d.formulation,
+                d.achieved.clone(),
+            ));
+        }
+    }
+    let design = match found {
+        Some(d) => d,
+        None => {
+            m.digits = 17;
+            m.design.clone()
+        }
+    };
+    let lambda = design.params.lambda;
+    m.lower = m.lower.filter(|&lo| lo > 0.0 && lo < lambda);
+    m.lower_proof = m.lower.and_then(|lo| match feasibility(plant, lo) {
+        Feasibility::Infeasible(reason) => Some(reason),
+        _ => None,
+    });
+    m.design = design;
+    Ok(m)
+}
+
+/// [`min_lambda`] without limits: the bisection on where designs stop certifying.
+fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<MinLambda> {
     let mut solves = 1;
     let mut best = design(plant, NgdParams::new(alpha, MAX_LAMBDA)?, opts).map_err(|e| match e {
         Error::Infeasible(m) => Error::Infeasible(format!("not even lambda = {MAX_LAMBDA} is feasible: {m}")),
@@ -440,7 +554,11 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
             opts.solver.name()
         ),
         design: best,
-        lower: lo,
+        lower: Some(lo),
+        lower_proof: None,
+        bisection_lower: f64::NAN,
+        bisection_upper: f64::NAN,
+        digits: 17,
         solves,
         tolerance: MIN_LAMBDA_TOL,
         kind: MinLambdaKind::Numerical,
@@ -599,7 +717,7 @@ pub fn certify(
         alpha: params.alpha,
         lambda: params.lambda,
     };
-    let before = certificate::residuals(&problem, &point).map_err(|e| e.to_string())?;
+    let before = certificate::residuals(&problem, &point, tol.psd_rounding_factor).map_err(|e| e.to_string())?;
     let chol = nalgebra::Cholesky::new(crate::linalg::symmetrize(&point.y)).ok_or("Y is not positive definite")?;
     // K = F Y⁻¹ ⇔ Y Kᵀ = Fᵀ (Y symmetric). A given gain is certified as given.
     let k = match fixed_gain {

@@ -148,9 +148,14 @@ pub struct CostAchieved {
     pub price: f64,
     /// bound / true_cost: how far the bound is from the true cost (≥ 1).
     pub bound_over_true: f64,
-    /// λ_min of D^-½·[[Y − W, Z], [Z, Y]]·D^-½ at the written point (≥ 0 up to rounding: the
-    /// bound holds when it is).
+    /// λ_min of D^-½·[[Y − W, Z], [Zᵀ, Y]]·D^-½ at the written point, Z = (A + BK)Y.
     pub bound_lmi_min_eig: f64,
+    /// Its rounding bound τ ([`super::certificate::rounding_bound`]).
+    pub bound_lmi_rounding: f64,
+    /// Whether bound_lmi_min_eig ≥ bound_lmi_rounding: then Y ⪰ Σ∞ holds for the written
+    /// numbers and `bound` is a proven bound on the true cost; otherwise the report says
+    /// the bound is not proven.
+    pub bound_proven: bool,
 }
 
 /// The effort objective's numbers.
@@ -244,12 +249,20 @@ fn cost_achieved(plant: &Plant, w: &LqrWeights, d: &Certified) -> Result<CostAch
     let lqr_optimum = (&lqr.p * &plant.w).trace();
     let z = &d.closed_loop * &d.y;
     let block = crate::linalg::block2(&(&d.y - &plant.w), &z, &z.transpose(), &d.y);
+    // Z's entries are n-term products of A + BK (itself rounded) and Y.
+    let (y_abs, n) = (d.y.abs(), plant.n() as f64);
+    let z_mag = (&plant.a.abs() + plant.b.abs() * d.k.abs()) * &y_abs * (n + 2.0);
+    let mag = crate::linalg::block2(&(&y_abs + plant.w.abs()), &z_mag, &z_mag.transpose(), &y_abs);
+    let c = super::certificate::DEFAULT_PSD_ROUNDING;
+    let (bound_lmi_min_eig, bound_lmi_rounding) = super::certificate::scaled_psd(&block, &mag, c)?;
     Ok(CostAchieved {
         bound,
         true_cost,
         lqr_optimum,
         price: true_cost / lqr_optimum,
         bound_over_true: bound / true_cost,
-        bound_lmi_min_eig: super::certificate::scaled_min_eigenvalue(&block)?,
+        bound_lmi_min_eig,
+        bound_lmi_rounding,
+        bound_proven: bound_lmi_min_eig >= bound_lmi_rounding,
     })
 }

@@ -61,6 +61,19 @@ impl LimitRows {
         })
     }
 
+    /// Every limit tightened by the relative margin δ, not relaxed: ξᵀY⁻¹ξ ≤ (1 − δ)c,
+    /// f_iY⁻¹f_iᵀ ≤ (1 − δ)ū_i², Y_jj ≤ (1 − δ)x̄_j² (the objective programs' margin,
+    /// [`OBJECTIVE_MARGIN`]).
+    pub fn tightened(&self, delta: f64) -> LimitRows {
+        let shrink = 1.0 - delta;
+        LimitRows {
+            x0: self.x0.iter().map(|(c, x)| (c * shrink, x.clone())).collect(),
+            inputs: self.inputs.iter().map(|&(i, u2)| (i, u2 * shrink)).collect(),
+            states: self.states.iter().map(|&(j, x2)| (j, x2 * shrink)).collect(),
+            relax: false,
+        }
+    }
+
     /// The same constraints for the balanced problem (x = T x̂, u = S û, Y = s·TŶTᵀ,
     /// F = s·SF̂Tᵀ; docs/solver.md): ξᵀY⁻¹ξ ≤ c ⇔ (T⁻¹ξ)ᵀŶ⁻¹(T⁻¹ξ) ≤ s·c,
     /// f_iY⁻¹f_iᵀ ≤ ū² ⇔ f̂_iŶ⁻¹f̂_iᵀ ≤ ū²/(s·S_ii²), Y_jj ≤ x̄² ⇔ Ŷ_jj ≤ x̄²/(s·t_j²).
@@ -421,9 +434,10 @@ fn theorem_rows(
 }
 
 /// The relative margin of the objective programs: Σ − (1 + δ)W ⪰ 0 (so that M is completed
-/// without rescaling, [`complete_reduced`]), [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0 and
-/// [[Y − (1 + δ)W, Z], [Z, Y]] ⪰ 0, so that an optimum on the boundary of these cones still
-/// certifies ρ(A+BK) ≤ √λ and Y ⪰ Σ∞ for the written numbers, with a margin of about δ.
+/// without rescaling, [`complete_reduced`]), [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0,
+/// [[Y − (1 + δ)W, Z], [Z, Y]] ⪰ 0 and every limit tightened by δ ([`LimitRows::tightened`]),
+/// so that an optimum on the boundary of these cones still certifies ρ(A+BK) ≤ √λ, Y ⪰ Σ∞
+/// and the limits for the written numbers, with a margin of about δ.
 pub const OBJECTIVE_MARGIN: f64 = 1e-6;
 
 /// Builds an objective program (docs/theory.md (f)) on the reduced formulation: S = Sᵀ,
@@ -453,10 +467,7 @@ pub fn build_objective(
         lambda: lambda * (1.0 - OBJECTIVE_MARGIN),
         w_factor: 1.0 + OBJECTIVE_MARGIN,
     };
-    let limits = limits.map(|l| LimitRows {
-        relax: false,
-        ..l.clone()
-    });
+    let limits = limits.map(|l| l.tightened(OBJECTIVE_MARGIN));
     let (mut rows, mut cones) = theorem_rows(&e, None, limits.as_ref());
     let mut q = vec![0.0; lay.len() + objective.extra(lay.m)];
     push_objective(&mut rows, &mut cones, &e, objective, &mut q);

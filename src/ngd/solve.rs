@@ -241,12 +241,21 @@ pub fn solve_ipm(
         },
         // The same constraints as sdp::LimitRows::of: none unless a limit is finite (the
         // effort objective always has its x0 rows).
+        // An optimum's limits carry the margin δ as sdp::LimitRows::tightened: ū√(1 − δ),
+        // x̄√(1 − δ), x0/√(1 − δ).
         limits: match plant.limits.is_active() || opts.objective.limit_rows(plant).is_some() {
-            true => ngd_ipm::Limits {
-                inputs: plant.limits.inputs.clone(),
-                states: plant.limits.states.clone(),
-                x0: plant.x0.clone(),
-            },
+            true => {
+                let root = if optimum {
+                    (1.0 - sdp::OBJECTIVE_MARGIN).sqrt()
+                } else {
+                    1.0
+                };
+                ngd_ipm::Limits {
+                    inputs: plant.limits.inputs.iter().map(|u| u * root).collect(),
+                    states: plant.limits.states.iter().map(|x| x * root).collect(),
+                    x0: plant.x0.iter().map(|x| x / root).collect(),
+                }
+            }
             false => ngd_ipm::Limits::default(),
         },
     };

@@ -240,8 +240,10 @@ pub fn design(plant: &Plant, alpha: f64, lambda: f64, form: &str, first: &str) -
 pub struct MinLambda {
     /// The certified design at the λ found.
     pub design: Design,
-    /// Largest λ found without a certified design: the minimum is in (lower, design λ].
-    pub lower: f64,
+    /// Largest λ below the design's where the bisection found no design (None: none).
+    pub lower: Option<f64>,
+    /// Whether the theory proves there is no design at `lower`.
+    pub lower_proven: bool,
     /// Designs solved by the bisection.
     pub solves: usize,
     /// The bisection's bracket width on λ.
@@ -267,6 +269,7 @@ pub fn min_lambda(plant: &Plant, alpha: f64, form: &str) -> Result<MinLambda> {
             .unwrap_or_default(),
         binding: m.binding,
         lower: m.lower,
+        lower_proven: m.lower_proof.is_some(),
         solves: m.solves,
         tolerance: m.tolerance,
         design: from_library(m.design),

@@ -401,9 +401,14 @@ fn design(
 /// design : Design
 ///     The certified design at ``lam``.
 /// lam : float
-///     The smallest λ with a certified design found by the bisection.
-/// lower : float
-///     The largest λ without one: the minimum lies in (lower, lam].
+///     The smallest λ found with a certified design: the gain's ρ(A+BK)² rounded up to the
+///     digits the bracket supports, certified there anew (else the bisection's end).
+/// lower : float or None
+///     The largest λ below ``lam`` at which the bisection found no design (None when there
+///     is none). **Not** a proof of infeasibility unless ``lower_proven``.
+/// lower_proven : bool
+///     Whether the theory proves that no design exists at ``lower`` (an uncontrollable mode
+///     outside √lower); False means ``lower`` is only where no solve certified.
 /// kind : str
 ///     ``"limited"``: with input/state limits, the smallest λ under the limits (exact up to
 ///     the bracket: the problem is quasi-convex). ``"numerical"``: without limits the
@@ -422,7 +427,9 @@ struct MinLambda {
     #[pyo3(get)]
     lam: f64,
     #[pyo3(get)]
-    lower: f64,
+    lower: Option<f64>,
+    #[pyo3(get)]
+    lower_proven: bool,
     #[pyo3(get)]
     kind: String,
     #[pyo3(get)]
@@ -437,8 +444,8 @@ struct MinLambda {
 impl MinLambda {
     fn __repr__(&self) -> String {
         format!(
-            "MinLambda(lam={}, lower={}, kind={:?}, binding={:?}, solves={})",
-            self.lam, self.lower, self.kind, self.binding, self.solves
+            "MinLambda(lam={}, lower={:?}, lower_proven={}, kind={:?}, binding={:?}, solves={})",
+            self.lam, self.lower, self.lower_proven, self.kind, self.binding, self.solves
         )
     }
 }
@@ -470,7 +477,7 @@ impl MinLambda {
 /// Returns
 /// -------
 /// MinLambda
-///     ``design``, ``lam``, ``lower``, ``kind``, ``binding``, ``solves``, ``tolerance``.
+///     ``design``, ``lam``, ``lower``, ``lower_proven``, ``kind``, ``binding``, ``solves``, ``tolerance``.
 ///
 /// Raises
 /// ------
@@ -508,6 +515,7 @@ fn min_lambda(
         lam: m.design.lambda,
         design: Py::new(py, Design::new(py, &m.design)?)?,
         lower: m.lower,
+        lower_proven: m.lower_proven,
         kind: m.kind,
         binding: m.binding,
         solves: m.solves,

@@ -42,7 +42,10 @@ def test_min_lambda_under_a_limit_is_limited_and_binding(qube):
     m = ngdctl.min_lambda(qube, qube.W, 0.018, u_max=10.0, x0=X0)
     assert m.kind == "limited"
     assert m.binding and "u" in m.binding[0]
-    assert 0.0 < m.lower < m.lam < 1.0 and m.lam - m.lower <= m.tolerance * (1 + 1e-12)
+    # lam is the gain's rho^2 rounded up to the bracket's digits: within one bracket width
+    # of the bisection's end; lower is where no design was found, not a proof.
+    assert m.lower is not None and 0.0 < m.lower < m.lam < 1.0 and m.lam - m.lower <= 2 * m.tolerance
+    assert m.lower_proven is False and "lower_proven=False" in repr(m)
     assert m.design.certified and m.design.lam == m.lam
     assert peak_input(qube.A, qube.B, m.design.K, X0) <= 10.0 * (1 + 1e-9)
     # The unlimited bisection is only numerical: the infimum is 0 (docs/theory.md (d)).

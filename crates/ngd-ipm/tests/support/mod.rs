@@ -153,7 +153,16 @@ pub fn verify_with(p: &Plant, alpha: f64, lambda: f64, sol: &Solution, polish: b
     };
     let problem = ngd::certificate::Problem { a, b, w, alpha, lambda };
     let limits = ngd::certificate::LimitProblem::of(p);
-    let evaluation = ngd::certificate::evaluate_with_limits(&problem, limits.as_ref(), &v, &k, &Default::default());
+    // The solver's own point, judged as a reference point: an objective's optimum sits on
+    // the boundary of Theorem 1 (LMI 1 binds, ρ = √λ), where no point is proven feasible
+    // beyond rounding, so a deficit of 1e-9 is accepted here. ngdctl itself solves with the
+    // margin δ (docs/theory.md (f)) and certifies with the default rule (tests/objectives.rs).
+    let reference = ngd::certificate::Tolerances {
+        lmi: 1e-9,
+        spectral_radius: 1e-9,
+        ..Default::default()
+    };
+    let evaluation = ngd::certificate::evaluate_with_limits(&problem, limits.as_ref(), &v, &k, &reference);
     let (ngdctl_passed, ngdctl_failures) = match evaluation {
         Ok(c) => (c.certificate.passed, c.certificate.failures()),
         Err(e) => (false, e.to_string()),
