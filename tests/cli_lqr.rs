@@ -873,3 +873,40 @@ fn popov_zero_on_the_unit_circle_is_exit_5_with_the_angle() {
     let want = DMatrix::from_row_slice(2, 2, &[1.21, -1.1, -1.1, 1.21]);
     assert!(rel(&p, &want) <= 1e-9, "{:e}", rel(&p, &want));
 }
+
+/// `compare` owns its folder (issue 28, point 4): a second run with other controllers leaves
+/// exactly its own controller folders beside its metrics.csv, the first run's others gone.
+#[test]
+fn a_second_compare_removes_the_first_runs_other_controllers() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(dir.path(), &["compare", "--u-max", "2", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let root = dir.path().join("out/qube_servo2/compare");
+    assert!(root.join("lqr-q0.001i-r100/summary.json").is_file());
+    std::fs::write(root.join("notes.txt"), "mine").unwrap();
+    std::fs::write(root.join("lqr-q5000i-r0.001/mine.txt"), "mine").unwrap();
+    let o = run_in(dir.path(), &["compare", "--lqr", "Q=I,R=1", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let metrics = std::fs::read_to_string(root.join("metrics.csv")).unwrap();
+    let listed: Vec<&str> = metrics.lines().skip(1).filter_map(|l| l.split(',').next()).collect();
+    let mut results: Vec<String> = std::fs::read_dir(&root)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("summary.json").is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    results.sort();
+    let mut want: Vec<String> = listed.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(results, want, "metrics.csv lists {listed:?}");
+    assert_eq!(listed.len(), 4, "{listed:?}");
+    assert!(!root.join("lqr-q0.001i-r100").exists());
+    // A folder holding a file ngdctl did not write stays, emptied of its result; the
+    // user's file at the top stays too.
+    assert!(!root.join("lqr-q5000i-r0.001/summary.json").exists());
+    assert!(!root.join("lqr-q5000i-r0.001/gain.csv").exists());
+    assert_eq!(std::fs::read_to_string(root.join("lqr-q5000i-r0.001/mine.txt")).unwrap(), "mine");
+    assert_eq!(std::fs::read_to_string(root.join("notes.txt")).unwrap(), "mine");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(root.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["folders"].as_array().unwrap().len(), 4);
+}

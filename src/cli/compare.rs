@@ -492,6 +492,7 @@ fn summary_json(run: &CompareRun, entries: &[Entry]) -> Value {
         settling_fraction: metrics::SETTLING_FRACTION,
         noise,
         controllers,
+        folders: entries.iter().map(|e| e.label.clone()).collect(),
         limits: LimitsReport::of(plant),
     })
 }

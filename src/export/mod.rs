@@ -29,6 +29,13 @@ use std::path::{Path, PathBuf};
 /// The file whose presence marks a folder's result as complete; it lists the other files.
 pub const MARKER: &str = "summary.json";
 
+/// The marker key listing the subfolders a result owns (compare's controller folders):
+/// when a new result is committed into the folder, each subfolder its old marker owned and
+/// the new one does not is emptied of its result (its marker first, then the files that
+/// marker listed, then the folder if nothing else is left in it), in the same commit, so a
+/// folder never shows two runs' controllers side by side.
+pub const OWNED: &str = "folders";
+
 /// A set of files to be written together into one folder.
 #[derive(Debug, Default)]
 pub struct FileSet {
@@ -142,6 +149,7 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
     let pid = std::process::id();
     let mut staged: Vec<Vec<Staged>> = Vec::new();
     let mut stale: Vec<Vec<PathBuf>> = Vec::new();
+    let mut orphans: Vec<Vec<PathBuf>> = Vec::new();
     let mut written: Vec<PathBuf> = Vec::new();
     let result = (|| {
         for (dir, fs) in sets {
@@ -167,6 +175,7 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
             let has_marker = folder.iter().any(|s| s.marker);
             let new: Vec<&str> = fs.files.iter().map(|(n, _)| n.as_str()).collect();
             stale.push(if has_marker { stale_files(dir, &new) } else { vec![] });
+            orphans.push(if has_marker { stale_folders(dir, fs) } else { vec![] });
             staged.push(folder);
         }
         if !go() {
@@ -190,7 +199,7 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
     let rename = |s: &Staged| {
         std::fs::rename(&s.tmp, &s.fin).map_err(|e| Error::output(&s.fin, format!("cannot rename into place: {e}")))
     };
-    // 1. The old results stop being complete.
+    // 1. The old results stop being complete, the orphaned subfolders' too.
     for ((dir, _), folder) in sets.iter().zip(&staged) {
         let old = dir.join(MARKER);
         if folder.iter().any(|s| s.marker) && old.is_file() {
@@ -198,6 +207,18 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
                 return Ok(vec![]);
             }
             std::fs::remove_file(&old).map_err(|e| Error::output(&old, format!("cannot remove: {e}")))?;
+        }
+    }
+    let mut orphan_files: Vec<Vec<PathBuf>> = Vec::new();
+    for sub in orphans.iter().flatten() {
+        // The files its marker listed, read before the marker goes.
+        orphan_files.push(stale_files(sub, &[]));
+        let marker = sub.join(MARKER);
+        if marker.is_file() {
+            if !go() {
+                return Ok(vec![]);
+            }
+            std::fs::remove_file(&marker).map_err(|e| Error::output(&marker, format!("cannot remove: {e}")))?;
         }
     }
     // 2. The new files replace the old ones; files only the old result had are removed.
@@ -214,6 +235,18 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
             }
             std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
         }
+    }
+    for (sub, files) in orphans.iter().flatten().zip(&orphan_files) {
+        for f in files.iter().chain(std::iter::once(&sub.join(LOCK_FILE))) {
+            if !go() {
+                return Ok(vec![]);
+            }
+            if f.symlink_metadata().is_ok_and(|m| m.is_file()) {
+                std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
+            }
+        }
+        // Kept when something not of ngdctl's is left in it.
+        let _ = std::fs::remove_dir(sub);
     }
     // 3. The markers, in folder order: each folder's result is now complete.
     for folder in &staged {
@@ -250,6 +283,30 @@ fn stale_files(dir: &Path, new: &[&str]) -> Vec<PathBuf> {
         .filter(|n| plain_name(n) && *n != MARKER && !new.contains(n))
         .map(|n| dir.join(n))
         .filter(|p| p.symlink_metadata().is_ok_and(|m| m.is_file()))
+        .collect()
+}
+
+/// Subfolders of `dir` that its current marker owns ([`OWNED`]) and the new result `fs`
+/// does not: plain names of real directories (not symbolic links) only.
+fn stale_folders(dir: &Path, fs: &FileSet) -> Vec<PathBuf> {
+    let owned = |text: &[u8]| -> Vec<String> {
+        serde_json::from_slice::<serde_json::Value>(text)
+            .ok()
+            .and_then(|doc| doc.get(OWNED).and_then(|f| f.as_array()).cloned())
+            .unwrap_or_default()
+            .iter()
+            .filter_map(|v| v.as_str().map(str::to_string))
+            .collect()
+    };
+    let Ok(old) = std::fs::read(dir.join(MARKER)) else {
+        return vec![];
+    };
+    let new = fs.files.iter().find(|(n, _)| n == MARKER).map(|(_, b)| owned(b)).unwrap_or_default();
+    owned(&old)
+        .into_iter()
+        .filter(|n| plain_name(n) && !new.contains(n))
+        .map(|n| dir.join(n))
+        .filter(|p| p.symlink_metadata().is_ok_and(|m| m.is_dir()))
         .collect()
 }
 
