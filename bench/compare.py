@@ -585,7 +585,8 @@ def main():
             if stamp:
                 stamps.append(stamp)
             a = accuracy(f"ngd_{form}_{name}")
-            our_acc = (f"eq {a['equality_residual']:.0e}, LMI min {min(a['lmi_min_eig_relative']):.0e}, "
+            # benches/ngd.rs writes the certificate's measure, λ_min(D^-½·block·D^-½) (issue 14)
+            our_acc = (f"eq {a['equality_residual']:.0e}, LMI min (scaled) {min(a['lmi_min_eig_scaled']):.0e}, "
                        f"cert {'pass' if a['certified'] else 'FAIL'}") if a else "-"
             add(f"NGD {name} (n={n}) {form}", ours, "ngd::design", c["total"], "CVXPY+Clarabel build+solve", our_acc, peer_acc)
         for form, t in c["cli"].items():
