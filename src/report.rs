@@ -1093,8 +1093,8 @@ pub struct CompareReport<'a> {
     /// One entry per controller, in table order.
     pub controllers: Vec<CompareControllerReport<'a>>,
     /// The controller subfolders this result owns (`ngd-…`, `lqr-…`): a later run into the
-    /// same folder removes the ones it does not write, in the same commit
-    /// ([`crate::export::OWNED`]).
+    /// same folder empties the ones it does not write, in the same commit (docs/outputs.md,
+    /// "Atomic folders").
     pub folders: Vec<String>,
     /// The active limits and the x0 set they hold for; absent without limits.
     #[serde(skip_serializing_if = "Option::is_none")]

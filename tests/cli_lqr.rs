@@ -900,12 +900,21 @@ fn a_second_compare_removes_the_first_runs_other_controllers() {
     want.sort();
     assert_eq!(results, want, "metrics.csv lists {listed:?}");
     assert_eq!(listed.len(), 4, "{listed:?}");
-    assert!(!root.join("lqr-q0.001i-r100").exists());
-    // A folder holding a file ngdctl did not write stays, emptied of its result; the
-    // user's file at the top stays too.
+    // The first run's other controllers are emptied of their results (only the hidden lock
+    // file stays); a file ngdctl did not write stays too.
+    let visible: Vec<_> = std::fs::read_dir(root.join("lqr-q0.001i-r100"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    assert!(visible.is_empty(), "{visible:?}");
     assert!(!root.join("lqr-q5000i-r0.001/summary.json").exists());
     assert!(!root.join("lqr-q5000i-r0.001/gain.csv").exists());
-    assert_eq!(std::fs::read_to_string(root.join("lqr-q5000i-r0.001/mine.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(root.join("lqr-q5000i-r0.001/mine.txt")).unwrap(),
+        "mine"
+    );
     assert_eq!(std::fs::read_to_string(root.join("notes.txt")).unwrap(), "mine");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(root.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["folders"].as_array().unwrap().len(), 4);

@@ -8,7 +8,7 @@
 #![cfg(unix)]
 
 use crate::common::*;
-use ngdctl::export::{lock, Wait, LOCK_FILE};
+use ngdctl::export::LOCK_FILE;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -178,19 +178,6 @@ fn concurrent_compares_into_one_folder_leave_one_runs_folders() {
     }
 }
 
-/// Not a test on its own: the process `a_killed_lock_holder_…` starts (this test binary
-/// again, with NGDCTL_TEST_HOLD_LOCK set) to hold a folder's lock until it is killed.
-#[test]
-#[ignore = "helper process of a_killed_lock_holder_does_not_block_the_next_run"]
-fn lock_holder() {
-    let Ok(dir) = std::env::var("NGDCTL_TEST_HOLD_LOCK") else {
-        return;
-    };
-    let _held = lock::lock_all(&[Path::new(&dir)], Wait::Fail).unwrap();
-    println!("locked");
-    std::thread::sleep(Duration::from_secs(300));
-}
-
 /// The first line `r` gives within `secs` seconds, and `r` for the rest.
 fn line_within<R: Read + Send + 'static>(r: R, secs: u64) -> (String, BufReader<R>) {
     let (tx, rx) = std::sync::mpsc::channel();
@@ -213,9 +200,13 @@ fn a_killed_lock_holder_does_not_block_the_next_run() {
     assert!(o.status.success(), "{}", text(&o).1);
     let before = snapshot(&root.join("held"));
 
-    let mut holder = Command::new(std::env::current_exe().unwrap())
-        .args(["concurrency::lock_holder", "--exact", "--ignored", "--nocapture"])
-        .env("NGDCTL_TEST_HOLD_LOCK", root.join("held"))
+    // Another process holds the folder's lock: util-linux's flock(1) takes the same flock(2)
+    // lock on the same file as ngdctl (-o: only flock itself holds it, so killing it frees it).
+    let lock_file = root.join("held").join(LOCK_FILE);
+    let mut holder = Command::new("flock")
+        .args(["-x", "-o"])
+        .arg(&lock_file)
+        .args(["-c", "echo locked; sleep 60"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -263,10 +254,10 @@ fn a_killed_lock_holder_does_not_block_the_next_run() {
     assert!(o.status.success(), "{}", text(&o).1);
 }
 
-/// Makes `path` unwritable for this process: `chattr +i` (which stops root too), else
-/// chmod a-w. Returns false (and undoes it) if writes still succeed, e.g. as root on a file
-/// system without the immutable attribute.
-fn freeze(path: &Path) -> bool {
+/// Makes `path` unwritable for this process: `chattr +i` (which stops root too; e2fsprogs,
+/// installed by .ci/run), else chmod a-w (enough for a user other than root). Panics when
+/// writes still succeed: the fault must be tested, never skipped.
+fn freeze(path: &Path) {
     use std::os::unix::fs::PermissionsExt;
     let chattr = Command::new("chattr")
         .arg("+i")
@@ -288,9 +279,11 @@ fn freeze(path: &Path) -> bool {
     };
     if writable {
         thaw(path);
-        eprintln!("{}: cannot be made unwritable here; fault not tested", path.display());
+        panic!(
+            "{}: neither chattr +i nor chmod a-w makes it unwritable here (as root, chattr from e2fsprogs on a file system with the immutable attribute is needed)",
+            path.display()
+        );
     }
-    !writable
 }
 
 fn thaw(path: &Path) {
@@ -332,9 +325,7 @@ fn a_read_only_output_folder_fails_with_exit_8_and_keeps_its_result() {
         if !lock_file_exists {
             std::fs::remove_file(root.join("ro").join(LOCK_FILE)).unwrap();
         }
-        if !freeze(&root.join("ro")) {
-            return;
-        }
+        freeze(&root.join("ro"));
         fails_cleanly(root, "ro", want);
         thaw(&root.join("ro"));
         check_folder(&root.join("ro"));
@@ -349,10 +340,9 @@ fn an_unwritable_lock_file_fails_with_exit_8_and_writes_nothing() {
     assert!(o.status.success(), "{}", text(&o).1);
     let lock_file = root.join("d").join(LOCK_FILE);
     let want = "d/.ngdctl.lock: cannot open the lock file";
-    if freeze(&lock_file) {
-        fails_cleanly(root, "d", want);
-        thaw(&lock_file);
-    }
+    freeze(&lock_file);
+    fails_cleanly(root, "d", want);
+    thaw(&lock_file);
     // A folder where the lock file should be cannot be opened for writing, even by root.
     std::fs::remove_file(&lock_file).unwrap();
     std::fs::create_dir(&lock_file).unwrap();

@@ -288,17 +288,25 @@ fn every_ngd_design_is_certified_where_the_theory_says_feasible() {
             Err(e) => {
                 let msg = e.to_string();
                 assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
-                assert!(matches!(e.exit_code(), 5..=7), "exit {}: {msg}", e.exit_code());
-                // "Infeasible" only where the theory agrees (docs/theory.md (d)).
-                if e.exit_code() == 5 {
-                    assert!(!feasible, "{case}: {msg}");
-                }
+                // The theory decides first (docs/theory.md (d)): a proven infeasible λ is exit 5
+                // before any solve, a feasible one can only fail numerically (6: no usable
+                // point, 7: no point certified), an undecided one may be any of them.
+                let want: &[i32] = match ngd::feasibility(&p, lambda) {
+                    ngd::Feasibility::Infeasible(_) => &[5],
+                    ngd::Feasibility::Feasible => &[6, 7],
+                    ngd::Feasibility::Undecided => &[5, 6, 7],
+                };
+                assert!(
+                    want.contains(&e.exit_code()),
+                    "{case}: exit {}, expected {want:?}: {msg}",
+                    e.exit_code()
+                );
                 if feasible {
                     entry.1 += 1;
                     failures.push((case, msg));
                     let allowed = allowed_failures(family);
                     assert!(
-                        entry.1 <= allowed || solver == SolverChoice::Ipm,
+                        entry.1 <= allowed,
                         "{family:?}: {} feasible designs failed, {allowed} allowed: {failures:#?}",
                         entry.1
                     );

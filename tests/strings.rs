@@ -125,17 +125,55 @@ proptest! {
     }
 }
 
-proptest! {
-    #![proptest_config(crate::common::proptest_config(48, 48, 1213))]
+/// The exit codes `design --alpha 0.018 OPTION VALUE` may give, from the documented rules:
+/// 2 for a value the option refuses; 0 for one it accepts, or also the numerical codes 5–7
+/// where the value is valid but extreme (α outside [1e-4, 1e4], λ below 0.05, where the
+/// numerical minimum λ lies: docs/theory.md (d)).
+fn expected_codes(option: &str, value: &str) -> &'static [i32] {
+    const OK: &[i32] = &[0];
+    const USAGE: &[i32] = &[2];
+    const NUMERICAL: &[i32] = &[0, 5, 6, 7];
+    match option {
+        "--alpha" => match value.parse::<f64>() {
+            Ok(a) if a.is_finite() && (1e-4..=1e4).contains(&a) => OK,
+            Ok(a) if a.is_finite() && a > 0.0 => NUMERICAL,
+            _ => USAGE,
+        },
+        "--lambda" if value.eq_ignore_ascii_case("min") => OK,
+        "--lambda" => match value.parse::<f64>() {
+            Ok(l) if (0.05..1.0).contains(&l) => OK,
+            Ok(l) if l > 0.0 && l < 1.0 => NUMERICAL,
+            _ => USAGE,
+        },
+        // --plot-size requires --plot, which the test never gives.
+        "--plot-size" => USAGE,
+        "--formulation" if value == "full" || value == "reduced" => OK,
+        "--steps" => match value.parse::<usize>() {
+            Ok(n) if n <= ngdctl::cli::MAX_STEPS => OK,
+            _ => USAGE,
+        },
+        _ => USAGE,
+    }
+}
 
-    /// Option values through the real command line: the exit code is a documented one and
-    /// stderr is one printable line.
+proptest! {
+    #![proptest_config(crate::common::proptest_config(64, 256, 1213))]
+
+    /// Option values through the real command line: the exit code is the one the documented
+    /// rules give for that value ([`expected_codes`]) and stderr is one printable line.
     #[test]
     fn option_values_give_a_documented_exit_code_and_one_line(
         (option, value) in prop_oneof![
             (
                 prop_oneof![Just("--alpha"), Just("--lambda"), Just("--plot-size"), Just("--formulation")],
-                prop_oneof!["\\PC{0,20}", "[0-9.eE+-]{1,10}", Just("min".to_string())],
+                prop_oneof![
+                    "\\PC{0,20}",
+                    "[0-9.eE+-]{1,10}",
+                    Just("min".to_string()),
+                    // Numbers on both sides of every documented bound (0, 0.05, 1, 1e-4, 1e4).
+                    (-2.0f64..3.0).prop_map(|x| x.to_string()),
+                    (-8i32..8).prop_map(|e| format!("1e{e}")),
+                ],
             ),
             // Small step counts only: a valid huge one is a long (correct) run, not a test.
             (Just("--steps"), prop_oneof!["[0-9]{1,4}", "\\PC{0,10}", "-[0-9]{1,3}", "[0-9]{9,12}"]),
@@ -150,7 +188,11 @@ proptest! {
         let o = run_in(dir.path(), &args);
         let (_, err) = text(&o);
         let code = o.status.code();
-        prop_assert!(matches!(code, Some(0..=10)), "{:?}: exit {:?}: {}", args, code, err);
+        let want = expected_codes(option, &value);
+        prop_assert!(
+            code.is_some_and(|c| want.contains(&c)),
+            "{:?}: exit {:?}, expected one of {:?}: {}", args, code, want, err
+        );
         if code == Some(0) {
             prop_assert!(dir.path().join("o/summary.json").is_file());
         } else {

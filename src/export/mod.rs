@@ -31,9 +31,10 @@ pub const MARKER: &str = "summary.json";
 
 /// The marker key listing the subfolders a result owns (compare's controller folders):
 /// when a new result is committed into the folder, each subfolder its old marker owned and
-/// the new one does not is emptied of its result (its marker first, then the files that
-/// marker listed, then the folder if nothing else is left in it), in the same commit, so a
-/// folder never shows two runs' controllers side by side.
+/// the new one does not is locked and emptied of its result (its marker first, then the
+/// files that marker listed; the folder and its lock file stay, so that a writer waiting
+/// for that lock is not left with a removed folder), in the same commit, so a folder never
+/// shows two runs' controllers side by side.
 pub const OWNED: &str = "folders";
 
 /// A set of files to be written together into one folder.
@@ -138,6 +139,19 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
         .collect();
     // Held until this function returns: through the last rename.
     let locks = lock::lock_all(&results, wait)?;
+    // The subfolders an old marker owns that the new result does not (read under the lock
+    // of their parent), locked too: a writer of one of them finishes first. Another
+    // compare into the parent cannot hold one meanwhile: it locks the parent first (paths
+    // are locked in sorted order), and this process holds it.
+    let orphans: Vec<Vec<PathBuf>> = sets
+        .iter()
+        .map(|(dir, fs)| match fs.files.iter().any(|(n, _)| n == MARKER) {
+            true => stale_folders(dir, fs),
+            false => vec![],
+        })
+        .collect();
+    let orphan_dirs: Vec<&Path> = orphans.iter().flatten().map(PathBuf::as_path).collect();
+    let _orphan_locks = lock::lock_all(&orphan_dirs, wait)?;
     for (dir, fs) in sets {
         for (name, _) in &fs.files {
             if dir.join(name).is_dir() {
@@ -149,7 +163,6 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
     let pid = std::process::id();
     let mut staged: Vec<Vec<Staged>> = Vec::new();
     let mut stale: Vec<Vec<PathBuf>> = Vec::new();
-    let mut orphans: Vec<Vec<PathBuf>> = Vec::new();
     let mut written: Vec<PathBuf> = Vec::new();
     let result = (|| {
         for (dir, fs) in sets {
@@ -175,7 +188,6 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
             let has_marker = folder.iter().any(|s| s.marker);
             let new: Vec<&str> = fs.files.iter().map(|(n, _)| n.as_str()).collect();
             stale.push(if has_marker { stale_files(dir, &new) } else { vec![] });
-            orphans.push(if has_marker { stale_folders(dir, fs) } else { vec![] });
             staged.push(folder);
         }
         if !go() {
@@ -236,17 +248,13 @@ fn commit_steps(sets: &[(PathBuf, &FileSet)], wait: Wait, go: &mut dyn FnMut() -
             std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
         }
     }
-    for (sub, files) in orphans.iter().flatten().zip(&orphan_files) {
-        for f in files.iter().chain(std::iter::once(&sub.join(LOCK_FILE))) {
+    for files in &orphan_files {
+        for f in files {
             if !go() {
                 return Ok(vec![]);
             }
-            if f.symlink_metadata().is_ok_and(|m| m.is_file()) {
-                std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
-            }
+            std::fs::remove_file(f).map_err(|e| Error::output(f, format!("cannot remove: {e}")))?;
         }
-        // Kept when something not of ngdctl's is left in it.
-        let _ = std::fs::remove_dir(sub);
     }
     // 3. The markers, in folder order: each folder's result is now complete.
     for folder in &staged {
@@ -301,7 +309,12 @@ fn stale_folders(dir: &Path, fs: &FileSet) -> Vec<PathBuf> {
     let Ok(old) = std::fs::read(dir.join(MARKER)) else {
         return vec![];
     };
-    let new = fs.files.iter().find(|(n, _)| n == MARKER).map(|(_, b)| owned(b)).unwrap_or_default();
+    let new = fs
+        .files
+        .iter()
+        .find(|(n, _)| n == MARKER)
+        .map(|(_, b)| owned(b))
+        .unwrap_or_default();
     owned(&old)
         .into_iter()
         .filter(|n| plain_name(n) && !new.contains(n))
