@@ -919,3 +919,19 @@ fn a_second_compare_removes_the_first_runs_other_controllers() {
     let s: Value = serde_json::from_str(&std::fs::read_to_string(root.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["folders"].as_array().unwrap().len(), 4);
 }
+
+/// The plant is read before the weight specs' @FILEs: with both plant.toml and q.csv missing
+/// the error is the plant's (exit 3), for `lqr` and `compare` alike.
+#[test]
+fn a_missing_plant_is_reported_before_a_missing_weight_file() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["lqr", "plant.toml", "--lqr", "Q=@q.csv"][..],
+        &["compare", "plant.toml", "--lqr", "Q=@q.csv"],
+    ] {
+        let o = run_in(dir.path(), args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(3), "{args:?}: {err}");
+        assert!(err.starts_with("ngdctl: error: plant.toml: "), "{err}");
+    }
+}

@@ -24,6 +24,7 @@ mod corpus;
 mod dare_indefinite;
 mod darex;
 mod design_oracle;
+mod doc_examples;
 mod exit_codes;
 mod figures;
 mod ipm;

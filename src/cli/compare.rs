@@ -161,7 +161,8 @@ struct CompareRun {
 }
 
 impl CompareRun {
-    /// Arguments first, then the plant, then what depends on the plant (the cost weights).
+    /// Arguments first, then the plant, then the weight specs (their @FILEs) and what depends
+    /// on the plant (the cost weights).
     fn from_args(args: CompareArgs) -> Result<Self> {
         let params = alphas(&args.alpha, args.lambda)?;
         let raw: Vec<String> = if args.lqr.is_empty() {
@@ -169,8 +170,6 @@ impl CompareRun {
         } else {
             args.lqr.clone()
         };
-        let specs = lqr::parse_specs(&raw)?;
-        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(design::cost_error)?;
         if args.objective.name == design::ObjectiveName::Fastest {
             return Err(Error::Usage(
                 "--objective fastest: compare designs every controller at one λ; ask for the smallest λ with `ngdctl design --objective fastest`".into(),
@@ -185,7 +184,11 @@ impl CompareRun {
         if args.noise && args.common.steps == 0 {
             return Err(Error::Usage("--noise needs --steps ≥ 1".into()));
         }
+        // The plant before the specs: a spec's @FILE is read with them, and a missing plant
+        // file is reported first (exit 3).
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let specs = lqr::parse_specs(&raw)?;
+        let cost_spec = weights::parse_weight_spec(&args.cost).map_err(design::cost_error)?;
         let cost = cost_spec.resolve(&plant).map_err(design::cost_error)?;
         let noise = args.noise.then_some(NoiseOptions {
             seed: args.seed,

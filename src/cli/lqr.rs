@@ -28,8 +28,9 @@ pub struct LqrArgs {
     pub riccati: RiccatiArg,
 }
 
-/// `lqr`'s arguments, checked: the weight specs (parsed before the plant is read), the plant,
-/// the DARE method and the output settings.
+/// `lqr`'s arguments, checked: the plant first (a missing plant file is exit 3 even when a
+/// spec's @FILE is missing too), then the weight specs, the DARE method and the output
+/// settings.
 struct LqrRun {
     plant: Plant,
     specs: Vec<WeightSpec>,
@@ -39,8 +40,8 @@ struct LqrRun {
 
 impl LqrRun {
     fn from_args(args: LqrArgs) -> Result<Self> {
-        let specs = results::parse_specs(&args.lqr)?;
         let (plant, output) = options::load(args.common, None)?;
+        let specs = results::parse_specs(&args.lqr)?;
         Ok(LqrRun {
             plant,
             specs,

@@ -398,7 +398,7 @@ fn text(points: &[GridPoint], rows: &[SweepRowReport], dir: &std::path::Path, wa
             .map(|l| (cell(l.max_input_ratio), cell(l.max_state_ratio)));
         s += &format!(
             "{:>12} {:>10} {:>10} {:>12} {:>12} {:>10.4} {:>10} {:>10} {:>8.1}{}  {}\n",
-            shortest(r.alpha),
+            crate::format::sig_trim(r.alpha),
             r.status,
             cell(r.spectral_radius),
             cell(r.alpha_margin),

@@ -78,6 +78,9 @@ pub fn lock_all(dirs: &[&Path], wait: Wait) -> Result<Vec<FolderLock>> {
     for (_, dir) in keyed {
         locks.push(lock(dir, wait, &mut noticed)?);
     }
+    // Released in reverse order (a Vec drops front to back): a folder's subfolders before
+    // the folder, so a writer that takes the folder next never waits for a subfolder.
+    locks.reverse();
     Ok(locks)
 }
 
