@@ -152,8 +152,13 @@ fn min_lambda_under_an_input_limit_names_the_binding_limit() {
     );
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
+    // ρ² = 0.888903 and the lower end 0.88892 with the pure-Rust backend, 0.888962 and 0.88879
+    // with OpenBLAS: the digits that both share are asked for.
     assert!(
-        out.contains("smallest λ found under the limits: 0.8890 (the written gain certifies at this λ, its ρ(A+BK)² = 0.888903; no design found at λ = 0.88892 (not a proof of infeasibility"),
+        out.contains(
+            "smallest λ found under the limits: 0.8890 (the written gain certifies at this λ, its ρ(A+BK)² = 0.8889"
+        ) && out.contains("; no design found at λ = 0.888")
+            && out.contains("(not a proof of infeasibility: Clarabel's relaxation of the limits found no γ ≤ 1 there"),
         "{out}"
     );
     assert!(

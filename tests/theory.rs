@@ -289,6 +289,33 @@ fn d_pole_placement_gains_certify_at_small_lambda() {
     }
 }
 
+/// A bracket's lower end is a proof only where the theory gives one (docs/theory.md (d)):
+/// with an uncontrollable mode at 0.6 no λ < 0.36 is feasible, and a lower end below that
+/// says "proven"; on the controllable bundled plant the lower end is labelled as no proof.
+#[test]
+fn min_lambda_lower_end_is_proven_only_by_the_theory() {
+    let real = with_uncontrollable_block([0.6, 0.0, 0.0, 0.3]);
+    let m = ngd::min_lambda(&real, 0.018, &Default::default()).unwrap();
+    let l = m.design.params.lambda;
+    let text = ngdctl::report::min_lambda_meaning(&real, &m);
+    assert!(l > 0.36 && l < 0.37, "{l}: {text}");
+    match (m.lower, &m.lower_proof) {
+        (Some(lo), Some(proof)) => {
+            assert!(lo < 0.36 && proof.contains("0.600000"), "{lo}: {proof}");
+            assert!(text.contains("(proven: "), "{text}");
+        }
+        (Some(lo), None) => {
+            assert!(lo >= 0.36 * (1.0 - ngd::FEASIBILITY_MARGIN), "{lo} unproven: {text}");
+            assert!(text.contains("(not a proof of infeasibility"), "{text}");
+        }
+        (None, _) => panic!("no lower end: {text}"),
+    }
+    let q = qube();
+    let m = ngd::min_lambda(&q, 0.018, &Default::default()).unwrap();
+    assert!(m.lower_proof.is_none());
+    assert!(ngdctl::report::min_lambda_meaning(&q, &m).contains("(not a proof of infeasibility"));
+}
+
 /// A plant with a controllable 2-state part and an uncontrollable block `a22` (2×2).
 fn with_uncontrollable_block(a22: [f64; 4]) -> plant::Plant {
     let text = format!(

@@ -583,7 +583,7 @@ pub enum Feasibility {
 
 /// Relative margin of [`feasibility`]: |Im μ| above it is complex, below 1e-3 of it real;
 /// |μ| beyond √λ·(1 ± it) is outside (inside).
-const FEASIBILITY_MARGIN: f64 = 1e-6;
+pub const FEASIBILITY_MARGIN: f64 = 1e-6;
 
 /// [`Feasibility`] of Theorem 1 for the plant's uncontrollable modes and λ.
 pub fn feasibility(plant: &Plant, lambda: f64) -> Feasibility {
