@@ -57,7 +57,7 @@ impl Default for Tolerances {
         Tolerances {
             equality: 1e-9,
             lmi: 0.0,
-            psd_rounding_factor: 10.0,
+            psd_rounding_factor: DEFAULT_PSD_ROUNDING,
             spectral_radius: 0.0,
             imaginary: 1e-9,
             eigen_identity: 1e-8,
@@ -465,15 +465,6 @@ pub struct Evaluation {
     pub stationary_covariance: DMatrix<f64>,
 }
 
-/// λ_min(D^-½ X D^-½), D = diag(X) (each entry floored at 1e-300·max diag, so a zero or
-/// negative diagonal entry shows as a large negative value): the minimum eigenvalue of the
-/// block in the units that give it a unit diagonal. Invariant under X → TXTᵀ for diagonal
-/// T (a change of units, e.g. the balancing); the scaled block has a unit diagonal (its
-/// eigenvalues sum to its size), so a fixed tolerance means the same for every block.
-pub fn scaled_min_eigenvalue(x: &DMatrix<f64>) -> Result<f64> {
-    Ok(scaled_psd(x, &x.abs(), DEFAULT_PSD_ROUNDING)?.0)
-}
-
 /// The default [`Tolerances::psd_rounding_factor`].
 pub const DEFAULT_PSD_ROUNDING: f64 = 10.0;
 
@@ -490,9 +481,11 @@ pub fn rounding_bound(mag_fro: f64, d: usize, c: f64) -> f64 {
     (c * d as f64 + 3.0) * linalg::EPS * mag_fro
 }
 
-/// (λ̂_min(D^-½ X D^-½), τ) for the symmetric block X with entry magnitudes `mag`
-/// (as in [`rounding_bound`]), both in the scaled units of [`scaled_min_eigenvalue`]:
-/// λ̂ ≥ τ proves the exact block positive semidefinite.
+/// (λ̂_min(D^-½ X D^-½), τ) for the symmetric block X with entry magnitudes `mag` (as in
+/// [`rounding_bound`]), D = diag(X) (each entry floored at 1e-300·max diag, so a zero or
+/// negative diagonal entry shows as a large negative value): the block in the units that
+/// give it a unit diagonal, invariant under X → TXTᵀ for diagonal T (a change of units, e.g.
+/// the balancing). λ̂ ≥ τ proves the exact block positive semidefinite.
 pub fn scaled_psd(x: &DMatrix<f64>, mag: &DMatrix<f64>, c: f64) -> Result<(f64, f64)> {
     let n = x.nrows();
     let dmax = (0..n).map(|i| x[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);

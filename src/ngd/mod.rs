@@ -465,16 +465,18 @@ fn tighten(plant: &Plant, alpha: f64, opts: &DesignOptions, mut m: MinLambda) ->
         m.digits,
     );
     let at_hi = round_up(hi, m.digits).min(MAX_LAMBDA);
+    let candidates = match rho2 < at_hi {
+        true => vec![rho2, at_hi],
+        false => vec![at_hi],
+    };
     let mut found = None;
-    for lambda in [rho2, at_hi] {
-        if found.is_some() || lambda > at_hi || lambda < hi && lambda != rho2 {
-            continue;
-        }
+    for lambda in candidates {
         if let Ok(mut d) = certify_gain(plant, &m.design.k, NgdParams::new(alpha, lambda)?, opts) {
             let mut attempts = m.design.attempts.clone();
             attempts.append(&mut d.attempts);
             d.attempts = attempts;
             found = Some(d);
+            break;
         }
     }
     if found.is_none() && at_hi >= hi {

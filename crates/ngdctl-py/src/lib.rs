@@ -444,8 +444,13 @@ struct MinLambda {
 impl MinLambda {
     fn __repr__(&self) -> String {
         format!(
-            "MinLambda(lam={}, lower={:?}, lower_proven={}, kind={:?}, binding={:?}, solves={})",
-            self.lam, self.lower, self.lower_proven, self.kind, self.binding, self.solves
+            "MinLambda(lam={}, lower={}, lower_proven={}, kind={:?}, binding={:?}, solves={})",
+            self.lam,
+            self.lower.map_or("None".to_string(), |l| l.to_string()),
+            if self.lower_proven { "True" } else { "False" },
+            self.kind,
+            self.binding,
+            self.solves
         )
     }
 }
