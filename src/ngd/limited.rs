@@ -13,7 +13,7 @@ use super::certificate::{LimitProblem, Which};
 use super::recovery::Scaling;
 use super::solve::Relaxed;
 use super::{
-    feasibility, solve_refined, Certified, DesignOptions, Feasibility, MinLambda, MinLambdaKind, NgdDesign, NgdParams,
+    feasibility, solve_refined, Bisection, Certified, DesignOptions, Feasibility, MinLambdaKind, NgdDesign, NgdParams,
 };
 use super::{retry_sequence, solve, Attempt, ClarabelStep, SolverChoice, Step, Variables, MAX_LAMBDA};
 use crate::error::{Error, Result};
@@ -21,7 +21,7 @@ use crate::plant::Plant;
 
 /// The bisection of [`min_lambda`] stops when hi − lo ≤ LIMITED_REL_TOL·hi: λ* lies in
 /// (lower, λ] with λ − lower ≤ 1e-4·λ, unless the design at the upper end did not certify
-/// and λ was moved up ([`MinLambda::tolerance`] is the final width).
+/// and λ was moved up ([`super::MinLambda::tolerance`] is the final width).
 pub const LIMITED_REL_TOL: f64 = 1e-4;
 
 /// The plant with one limit removed (set to +∞).
@@ -282,7 +282,7 @@ pub fn explain_infeasible(plant: &Plant, params: NgdParams, opts: &DesignOptions
     )))
 }
 
-/// How [`min_lambda`] decides (its [`MinLambda::method`]), for the solver tried first.
+/// How [`min_lambda`] decides (its [`super::MinLambda::method`]), for the solver tried first.
 pub fn limited_method(first: SolverChoice) -> String {
     let design = match first {
         SolverChoice::Clarabel => "the retry sequence with Clarabel first",
@@ -298,9 +298,9 @@ pub fn limited_method(first: SolverChoice) -> String {
 /// (usually one relaxation solve; feasibility is monotone in λ), then the certified design
 /// at the upper end ([`relaxed_design`], else a design; moved up by the bracket width,
 /// doubling, until one certifies), and the binding limits at the lower end
-/// ([`MinLambda::binding`]). The lower end is infeasible to Clarabel's accuracy (its
+/// ([`super::MinLambda::binding`]). The lower end is infeasible to Clarabel's accuracy (its
 /// relaxation found no γ ≤ 1 there), not proven.
-pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<MinLambda> {
+pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Bisection> {
     let design_at = |lambda: f64| solve_refined(plant, NgdParams::new(alpha, lambda)?, opts, None);
     let mut solves = 0;
     let (mut lo, mut hi) = (0.0, MAX_LAMBDA);
@@ -367,14 +367,10 @@ pub fn min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Min
         true => binding(plant, NgdParams::new(alpha, lo)?, opts, &mut solves)?,
         false => Vec::new(),
     };
-    Ok(MinLambda {
+    Ok(Bisection {
         method: limited_method(opts.solver),
         design,
-        lower: Some(lo),
-        lower_proof: None,
-        bisection_lower: f64::NAN,
-        bisection_upper: f64::NAN,
-        digits: 17,
+        lower: lo,
         solves,
         tolerance: hi - lo,
         kind: MinLambdaKind::Limited,

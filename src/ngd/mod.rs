@@ -391,6 +391,25 @@ pub struct MinLambda {
     pub binding: Vec<String>,
 }
 
+/// What a bisection on λ found, before [`tighten`] reports it as a [`MinLambda`].
+#[derive(Debug, Clone)]
+pub struct Bisection {
+    /// See [`MinLambda::method`].
+    pub method: String,
+    /// The certified design at the bracket's upper end.
+    pub design: NgdDesign,
+    /// The bracket's lower end: where the last solve found no design (0 when none did).
+    pub lower: f64,
+    /// See [`MinLambda::solves`].
+    pub solves: usize,
+    /// See [`MinLambda::tolerance`].
+    pub tolerance: f64,
+    /// See [`MinLambda::kind`].
+    pub kind: MinLambdaKind,
+    /// See [`MinLambda::binding`].
+    pub binding: Vec<String>,
+}
+
 /// What the λ of [`MinLambda`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -455,45 +474,37 @@ pub fn round_up(x: f64, digits: usize) -> f64 {
 /// the bisection's design as it is, with its λ's every digit ([`MinLambda::digits`] 17).
 /// The lower end is kept only below the reported λ, and is proven only by the theory
 /// ([`feasibility`]).
-fn tighten(plant: &Plant, alpha: f64, opts: &DesignOptions, mut m: MinLambda) -> Result<MinLambda> {
-    let hi = m.design.params.lambda;
-    m.bisection_upper = hi;
-    m.bisection_lower = m.lower.unwrap_or(0.0);
-    m.digits = bracket_digits(hi, m.tolerance);
+fn tighten(plant: &Plant, alpha: f64, opts: &DesignOptions, b: Bisection) -> Result<MinLambda> {
+    let hi = b.design.params.lambda;
+    let mut digits = bracket_digits(hi, b.tolerance);
     let rho2 = round_up(
-        m.design.certificate.spectral_radius.powi(2).max(f64::MIN_POSITIVE),
-        m.digits,
+        b.design.certificate.spectral_radius.powi(2).max(f64::MIN_POSITIVE),
+        digits,
     );
-    let at_hi = round_up(hi, m.digits).min(MAX_LAMBDA);
+    let at_hi = round_up(hi, digits).min(MAX_LAMBDA);
     let candidates = match rho2 < at_hi {
         true => vec![rho2, at_hi],
         false => vec![at_hi],
     };
     let mut found = None;
     for lambda in candidates {
-        if let Ok(mut d) = certify_gain(plant, &m.design.k, NgdParams::new(alpha, lambda)?, opts) {
-            let mut attempts = m.design.attempts.clone();
+        if let Ok(mut d) = certify_gain(plant, &b.design.k, NgdParams::new(alpha, lambda)?, opts) {
+            let mut attempts = b.design.attempts.clone();
             attempts.append(&mut d.attempts);
             d.attempts = attempts;
             found = Some(d);
             break;
         }
     }
-    if found.is_none() && at_hi >= hi {
+    if found.is_none() {
+        let d = &b.design;
         let v = Variables {
-            y: m.design.y.clone(),
-            f: m.design.f.clone(),
-            sigma: m.design.sigma.clone(),
-            m: m.design.m.clone(),
+            y: d.y.clone(),
+            f: d.f.clone(),
+            sigma: d.sigma.clone(),
+            m: d.m.clone(),
         };
-        if let Ok(point) = certify(
-            plant,
-            NgdParams::new(alpha, at_hi)?,
-            v,
-            Some(&m.design.k),
-            &opts.tolerances,
-        ) {
-            let d = &m.design;
+        if let Ok(point) = certify(plant, NgdParams::new(alpha, at_hi)?, v, Some(&d.k), &opts.tolerances) {
             found = Some(NgdDesign::new(
                 point,
                 d.attempts.clone(),
@@ -505,22 +516,32 @@ fn tighten(plant: &Plant, alpha: f64, opts: &DesignOptions, mut m: MinLambda) ->
     let design = match found {
         Some(d) => d,
         None => {
-            m.digits = 17;
-            m.design.clone()
+            digits = 17;
+            b.design
         }
     };
-    let lambda = design.params.lambda;
-    m.lower = m.lower.filter(|&lo| lo > 0.0 && lo < lambda);
-    m.lower_proof = m.lower.and_then(|lo| match feasibility(plant, lo) {
+    let lower = Some(b.lower).filter(|&lo| lo > 0.0 && lo < design.params.lambda);
+    let lower_proof = lower.and_then(|lo| match feasibility(plant, lo) {
         Feasibility::Infeasible(reason) => Some(reason),
         _ => None,
     });
-    m.design = design;
-    Ok(m)
+    Ok(MinLambda {
+        method: b.method,
+        design,
+        lower,
+        lower_proof,
+        bisection_lower: b.lower,
+        bisection_upper: hi,
+        digits,
+        solves: b.solves,
+        tolerance: b.tolerance,
+        kind: b.kind,
+        binding: b.binding,
+    })
 }
 
 /// [`min_lambda`] without limits: the bisection on where designs stop certifying.
-fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<MinLambda> {
+fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Result<Bisection> {
     let mut solves = 1;
     let mut best = design(plant, NgdParams::new(alpha, MAX_LAMBDA)?, opts).map_err(|e| match e {
         Error::Infeasible(m) => Error::Infeasible(format!("not even lambda = {MAX_LAMBDA} is feasible: {m}")),
@@ -550,17 +571,13 @@ fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Resu
             Err(e) => return Err(e),
         }
     }
-    Ok(MinLambda {
+    Ok(Bisection {
         method: format!(
             "bisection on lambda; each step a design by the retry sequence with {} first, certified",
             opts.solver.name()
         ),
         design: best,
-        lower: Some(lo),
-        lower_proof: None,
-        bisection_lower: f64::NAN,
-        bisection_upper: f64::NAN,
-        digits: 17,
+        lower: lo,
         solves,
         tolerance: MIN_LAMBDA_TOL,
         kind: MinLambdaKind::Numerical,
