@@ -175,3 +175,41 @@ fn modules_name_only_their_own_layer_or_lower_ones() {
     }
     assert!(violations.is_empty(), "{}", violations.join("\n"));
 }
+
+/// Every text file git tracks (docs, sources, tools, fixtures), so a merge that left its
+/// conflict markers in a page cannot land: docs/architecture.md carried one for a day.
+fn tracked_text_files() -> Vec<std::path::PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::process::Command::new("git")
+        .args(["ls-files", "-z"])
+        .current_dir(root)
+        .output()
+        .expect("git ls-files");
+    assert!(out.status.success(), "git ls-files failed");
+    out.stdout
+        .split(|b| *b == 0)
+        .filter(|p| !p.is_empty())
+        .map(|p| root.join(String::from_utf8_lossy(p).as_ref()))
+        .filter(|p| p.is_file())
+        .collect()
+}
+
+#[test]
+fn no_tracked_file_holds_a_merge_conflict_marker() {
+    let mut hits = Vec::new();
+    for file in tracked_text_files() {
+        let Ok(text) = std::fs::read_to_string(&file) else {
+            continue;
+        };
+        // A bare `=======` is also a setext heading's underline: a marker only inside a conflict.
+        let mut open = false;
+        for (i, line) in text.lines().enumerate() {
+            open |= line.starts_with("<<<<<<< ");
+            let marker = line.starts_with("<<<<<<< ") || line.starts_with(">>>>>>> ") || (open && line == "=======");
+            if marker {
+                hits.push(format!("{}:{}: {line}", file.display(), i + 1));
+            }
+        }
+    }
+    assert!(hits.is_empty(), "merge-conflict markers:\n{}", hits.join("\n"));
+}
