@@ -30,7 +30,8 @@
 //! around the angle of every open- and closed-loop pole at spacings down to 10⁻³ of its
 //! distance to the circle), then each gap is *bounded*: σ_min(zI − A_cl) moves by at most
 //! |Δθ| (singular values are 1-Lipschitz), and within δ of a sample z' where
-//! σ_min(z'I − A_cl) = s, S moves by at most ‖K R(z')‖‖R(z') B‖·δ/(1 − δ/s) (the resolvent
+//! σ_min(z'I − A_cl) ≥ s (the exact value, or the cheaper 1/‖R(z')‖_F off the stability
+//! radius's search), S moves by at most ‖K R(z')‖‖R(z') B‖·δ/(1 − δ/s) (the resolvent
 //! identity R(z) − R(z') = (z' − z)R(z)R(z'), R(z) = (zI − A_cl)⁻¹; per loop with k_i and b_i;
 //! for the structured bound times κ(D) of the sample's scaling). Gaps whose bound could
 //! exceed the best value found by a relative [`CERT_TOL`] are split (up to [`BUDGET`] points), then every local extremum is
@@ -44,7 +45,9 @@
 use crate::error::{Error, Result};
 use crate::linalg;
 use nalgebra::{Complex, DMatrix};
+use rayon::prelude::*;
 use serde::Serialize;
+use std::collections::HashMap;
 
 type C = Complex<f64>;
 
@@ -236,18 +239,20 @@ pub fn analyse_with(
     if !out.closed_loop_stable {
         return Ok(out);
     }
-    let lp = Loop::new(a, b, k, settings)?;
+    let mut lp = Loop::new(a, b, k, settings)?;
     let base = lp.grid(a, &a_cl)?;
+    let loop_grids = (0..lp.m)
+        .map(|i| lp.loop_grid(&base, &(&a_cl - b.column(i) * k.row(i))))
+        .collect::<Result<Vec<_>>>()?;
+    lp.fill(&tidy(loop_grids.iter().flatten().chain(&base).copied().collect()));
     let radius = lp.stability_radius(&base);
     out.stability_radius = Some(StabilityRadius {
         value: radius.value,
         lower_bound: radius.bound.max(0.0),
         frequency: radius.theta / ts,
     });
-    for (i, name) in inputs.iter().enumerate() {
-        let a_i = &a_cl - b.column(i) * k.row(i);
-        let grid = lp.loop_grid(&base, &a_i)?;
-        out.loops.push(lp.loop_margins(i, name, &grid, ts));
+    for ((i, name), grid) in inputs.iter().enumerate().zip(&loop_grids) {
+        out.loops.push(lp.loop_margins(i, name, grid, ts));
     }
     if lp.m > 1 {
         out.simultaneous = Some(lp.simultaneous(&base, ts));
@@ -299,6 +304,9 @@ struct Loop {
     k: DMatrix<C>,
     m: usize,
     settings: Settings,
+    /// [`Loop::at`] on every search grid (keyed by θ's bits), evaluated once in parallel and
+    /// shared by the searches; a θ off the grids (a split or a refinement) is evaluated anew.
+    cache: HashMap<u64, Option<Point>>,
 }
 
 /// One frequency: σ_min(zI − A_cl), G = K (zI − A_cl)⁻¹ B (m×m), so S = I + G, and the
@@ -328,7 +336,31 @@ impl Loop {
             k: complex(k),
             m: b.ncols(),
             settings,
+            cache: HashMap::new(),
         })
+    }
+
+    /// Evaluates [`Loop::at`] at every θ of `thetas` (in parallel) into the cache.
+    fn fill(&mut self, thetas: &[f64]) {
+        let pts: Vec<(u64, Option<Point>)> = thetas.par_iter().map(|&t| (t.to_bits(), self.at(t, true))).collect();
+        self.cache.extend(pts);
+    }
+
+    /// `f` of the point at θ, from the cache (exact σ_min) when θ is on a grid, else
+    /// evaluated with `exact` as asked.
+    fn cached<R>(&self, theta: f64, exact: bool, f: impl FnOnce(Option<&Point>) -> R) -> R {
+        match self.cache.get(&theta.to_bits()) {
+            Some(p) => f(p.as_ref()),
+            None => f(self.at(theta, exact).as_ref()),
+        }
+    }
+
+    /// G_ii = (K (zI − A_cl)⁻¹ B)_ii at z = e^{jθ}.
+    fn g_ii(&self, theta: f64, i: usize) -> Option<C> {
+        match self.cache.get(&theta.to_bits()) {
+            Some(p) => p.as_ref().map(|p| p.g[(i, i)]),
+            None => self.g(theta).map(|g| g[(i, i)]),
+        }
     }
 
     /// G = K (zI − A_cl)⁻¹ B alone at z = e^{jθ} (one LU): for crossings and refinements.
@@ -338,18 +370,25 @@ impl Loop {
         g.iter().all(|c| c.re.is_finite() && c.im.is_finite()).then_some(g)
     }
 
-    /// The loop at z = e^{jθ}; None when zI − A_cl is numerically singular.
-    fn at(&self, theta: f64) -> Option<Point> {
-        let z = C::from_polar(1.0, theta);
-        let shifted = shifted_t(&self.a_cl, z).transpose();
-        let s_min = *linalg::singular_values(&shifted).ok()?.last()?;
-        let lu = shifted.lu();
-        let x = lu.solve(&self.b)?;
-        // K R = ((zI − A_cl)ᵀ)⁻¹ Kᵀ, transposed (no conjugation: R, not its adjoint).
-        let kr = shifted_t(&self.a_cl, z).lu().solve(&self.k.transpose())?.transpose();
+    /// The loop at z = e^{jθ}; None when zI − A_cl is numerically singular. With `exact`,
+    /// `s_min` is σ_min(zI − A_cl) (an SVD: the stability radius needs it); without, the
+    /// lower bound 1/‖R‖_F ≤ σ_min, which keeps every gap bound valid (they grow as s
+    /// falls, only at second order in δ/s) at a fraction of the cost.
+    fn at(&self, theta: f64, exact: bool) -> Option<Point> {
+        let shifted = shifted_t(&self.a_cl, C::from_polar(1.0, theta)).transpose();
+        let r = shifted.clone().lu().try_inverse()?;
+        let x = &r * &self.b;
+        let kr = &self.k * &r;
         let g = &self.k * &x;
         let finite = |m: &DMatrix<C>| m.iter().all(|c| c.re.is_finite() && c.im.is_finite());
-        if !(s_min > 0.0 && finite(&g) && finite(&kr)) {
+        if !(finite(&r) && finite(&g)) {
+            return None;
+        }
+        let s_min = match exact {
+            true => *linalg::singular_values(&shifted).ok()?.last()?,
+            false => 1.0 / r.norm(),
+        };
+        if !(s_min > 0.0) {
             return None;
         }
         // Frobenius norms: upper bounds of the spectral ones, so the gap bound stays valid.
@@ -485,7 +524,7 @@ fn gap_bounds(pts: &[Sample], level: f64) -> (f64, Vec<f64>) {
 /// Maximises the sampled function over [0, π]: samples `grid`, splits the gaps whose bound
 /// could beat the best value by more than [`CERT_TOL`] (up to [`BUDGET`] points), then
 /// refines the largest local maxima by golden section. `None` samples count as +∞.
-fn maximise(f: &dyn Fn(f64) -> Sample, value: &dyn Fn(f64) -> f64, grid: &[f64], refine: bool) -> Peak {
+fn maximise(f: &(dyn Fn(f64) -> Sample + Sync), value: &dyn Fn(f64) -> f64, grid: &[f64], refine: bool) -> Peak {
     let mut pts: Vec<Sample> = grid.iter().map(|&t| f(t)).collect();
     let best = |pts: &[Sample]| pts.iter().map(|p| p.value).fold(f64::NEG_INFINITY, f64::max);
     // Each round halves the gaps that fail; 64 rounds reach the 1e-13 floor from any gap.
@@ -495,7 +534,7 @@ fn maximise(f: &dyn Fn(f64) -> Sample, value: &dyn Fn(f64) -> f64, grid: &[f64],
         if split.is_empty() || !b.is_finite() || pts.len() + split.len() > BUDGET {
             break;
         }
-        pts.extend(split.into_iter().map(f));
+        pts.par_extend(split.into_par_iter().map(f));
         pts.sort_by(|p, q| p.theta.total_cmp(&q.theta));
     }
     let (bound, _) = gap_bounds(&pts, f64::INFINITY);
@@ -557,18 +596,20 @@ fn infinite(theta: f64) -> Sample {
 impl Loop {
     /// min_θ σ_min(e^{jθ}I − A_cl): maximises −σ_min, which is 1-Lipschitz in θ.
     fn stability_radius(&self, grid: &[f64]) -> Peak {
-        let f = |theta: f64| match self.at(theta) {
-            Some(p) => Sample {
-                theta,
-                value: -p.s_min,
-                lin: 1.0,
-                res: 0.0,
-                s: p.s_min,
-            },
-            None => Sample {
-                value: 0.0,
-                ..infinite(theta)
-            },
+        let f = |theta: f64| {
+            self.cached(theta, true, |p| match p {
+                Some(p) => Sample {
+                    theta,
+                    value: -p.s_min,
+                    lin: 1.0,
+                    res: 0.0,
+                    s: p.s_min,
+                },
+                None => Sample {
+                    value: 0.0,
+                    ..infinite(theta)
+                },
+            })
         };
         let value = |theta: f64| f(theta).value;
         let p = maximise(&f, &value, grid, self.settings.refine);
@@ -581,17 +622,19 @@ impl Loop {
 
     /// The disk margin and classical margins of loop `i` on `grid`.
     fn loop_margins(&self, i: usize, name: &str, grid: &[f64], ts: f64) -> LoopMargins {
-        let f = |theta: f64| match self.at(theta) {
-            Some(p) => Sample {
-                theta,
-                value: (p.g[(i, i)] + 0.5).norm(),
-                lin: 0.0,
-                res: p.spread_loop[i] * p.s_min * p.s_min,
-                s: p.s_min,
-            },
-            None => infinite(theta),
+        let f = |theta: f64| {
+            self.cached(theta, false, |p| match p {
+                Some(p) => Sample {
+                    theta,
+                    value: (p.g[(i, i)] + 0.5).norm(),
+                    lin: 0.0,
+                    res: p.spread_loop[i] * p.s_min * p.s_min,
+                    s: p.s_min,
+                },
+                None => infinite(theta),
+            })
         };
-        let entry = |theta: f64, shift: f64| self.g(theta).map_or(f64::INFINITY, |g| (g[(i, i)] + shift).norm());
+        let entry = |theta: f64, shift: f64| self.g_ii(theta, i).map_or(f64::INFINITY, |g| (g + shift).norm());
         let peak = maximise(&f, &|t| entry(t, 0.5), grid, self.settings.refine);
         let sens = |theta: f64| entry(theta, 1.0);
         let plain = |t: f64| Sample {
@@ -599,7 +642,7 @@ impl Loop {
             ..infinite(t)
         };
         let modulus = maximise(&plain, &sens, grid, self.settings.refine);
-        let l = |theta: f64| self.g(theta).map(|g| -g[(i, i)] / (g[(i, i)] + 1.0));
+        let l = |theta: f64| self.g_ii(theta, i).map(|g| -g / (g + 1.0));
         let c = Crossings::of(&l, grid, self.settings.refine);
         LoopMargins {
             input: name.to_string(),
@@ -790,7 +833,7 @@ impl Loop {
     /// max(ρ, maxᵢ|Mᵢᵢ|) seen anywhere; elsewhere σ̄ with D = I bounds the gap.
     fn simultaneous(&self, grid: &[f64], ts: f64) -> DiskMargin {
         let half = DMatrix::<C>::identity(self.m, self.m) * C::new(0.5, 0.0);
-        let mat = |theta: f64| self.at(theta).map(|p| (p.g + &half, p.s_min, p.spread));
+        let mat = |theta: f64| self.cached(theta, false, |p| p.map(|p| (&p.g + &half, p.s_min, p.spread)));
         let samples: Vec<(f64, Option<AtFrequency>)> = grid.iter().map(|&t| (t, mat(t))).collect();
         let floor = samples
             .iter()

@@ -21,6 +21,7 @@ use crate::robust::{self, Sample};
 use crate::uncertainty::Uncertainty;
 use clap::Args;
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 use std::path::PathBuf;
 
 /// The default number of samples.
@@ -199,10 +200,12 @@ pub fn run(args: RobustArgs) -> Result<()> {
     Ok(())
 }
 
-/// The samples [first, end) for the gain k.
+/// The samples [first, end) for the gain k, in index order (evaluated in parallel: each
+/// sample depends only on (seed, i), so the result does not depend on the thread count).
 fn sampled(run: &RobustRun, k: &DMatrix<f64>, first: u64, end: u64) -> Result<Vec<Sample>> {
     let x0 = &run.plant.x0[0];
     (first..end)
+        .into_par_iter()
         .map(|i| {
             let delta = robust::sample_delta(&run.uncertainty, run.seed, i);
             robust::evaluate(
