@@ -255,6 +255,21 @@ fn compare_writes_six_controllers_metrics_and_trajectories() {
         let (x, want) = (num(&h, &rows, "lqr-q1i-r1", column), want.as_f64().unwrap());
         assert!((x - want).abs() <= 1e-7 * want, "{column}: {x} vs {want}");
     }
+    // The text table's margin rows, 6 significant digits, column 5 = lqr-q1i-r1.
+    for (row, want) in [
+        ("disk margin (plant input)", &lqr["loops"][0]["numpy"]["alpha"]),
+        ("phase margin [deg]", &lqr["loops"][0]["numpy"]["phase_margin_deg"]),
+        ("stability radius of A+BK", &lqr["stability_radius"]["value"]),
+    ] {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(row))
+            .unwrap_or_else(|| panic!("no row {row}:\n{out}"));
+        let cells: Vec<&str> = line[row.len()..].split_whitespace().collect();
+        assert_eq!(cells.len(), 6, "{line}");
+        let (x, want): (f64, f64) = (cells[4].parse().unwrap(), want.as_f64().unwrap());
+        assert!((x - want).abs() <= 5e-6 * want, "{row}: {x} vs {want}");
+    }
     let kinds: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(kinds, ["ngd", "ngd", "ngd", "lqr", "lqr", "lqr"]);
     assert_eq!(cell(&h, &rows, "ngd-alpha-0.018", "alpha"), "0.018");

@@ -792,6 +792,7 @@ fn text_rows(run: &CompareRun, entries: &[Entry], horizon: f64) -> Vec<TextRow> 
             col(&|_| "metrics.csv".into()),
         ));
     }
+    margin_rows(entries, &mut rows);
     rows.push((
         "trace Sigma (NGD design)".into(),
         col(&|e| e.trace_sigma_design().map_or("-".into(), format::sig)),
@@ -807,6 +808,27 @@ fn text_rows(run: &CompareRun, entries: &[Entry], horizon: f64) -> Vec<TextRow> 
         ));
     }
     rows
+}
+
+/// The margins at the plant input ([`crate::margins::Margins::worst`]: the worst loop, all
+/// inputs at once for the disk margin), "-" for an unstable loop, "inf" for no limit.
+fn margin_rows(entries: &[Entry], rows: &mut Vec<TextRow>) {
+    type Cell = fn(&crate::margins::Worst) -> String;
+    let cells: [(&str, Cell); 6] = [
+        ("disk margin (plant input)", |w| format::sig(w.disk_margin)),
+        ("gain margin, lower", |w| format::sig(w.gain_margin_lower)),
+        ("gain margin, upper", |w| format::sig_or_inf(w.gain_margin_upper)),
+        ("phase margin [deg]", |w| format::sig_or_inf(w.phase_margin_deg)),
+        ("delay margin [samples]", |w| format::sig_or_inf(w.delay_margin_samples)),
+        ("stability radius of A+BK", |w| format::sig(w.stability_radius)),
+    ];
+    for (label, cell) in cells {
+        let col = entries
+            .iter()
+            .map(|e| e.margins.worst().map_or("-".into(), |w| cell(&w)))
+            .collect();
+        rows.push((label.into(), col));
+    }
 }
 
 /// The table laid out: a header line of the controllers' labels, then each row's label
