@@ -260,6 +260,66 @@ pub fn analyse_with(
     Ok(out)
 }
 
+/// The loop transfer L_i(e^{jθ}) = −G_ii/(1 + G_ii) of one input loop (the others
+/// closed) on the search grid of [`analyse`] (uniform plus the pole clusters), mirrored to
+/// θ ∈ [−π, π] by L(e^{−jθ}) = conj L(e^{jθ}): the Nyquist curve of that loop. A point where
+/// zI − A_cl or 1 + G_ii is numerically singular is NaN (a gap in the curve).
+#[derive(Debug, Clone)]
+pub struct NyquistCurve {
+    /// The input whose loop is broken.
+    pub input: String,
+    /// L_i at θ from −π to π, in order.
+    pub points: Vec<C>,
+}
+
+/// The Nyquist curve of every input loop of u = K x (empty for an unstable closed loop,
+/// whose margins mean nothing).
+pub fn nyquist(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    ts: f64,
+    inputs: &[String],
+) -> Result<Vec<NyquistCurve>> {
+    check(a, b, k, ts, inputs)?;
+    let a_cl = a + b * k;
+    if linalg::spectral_radius(&a_cl)? >= 1.0 {
+        return Ok(Vec::new());
+    }
+    let lp = Loop::new(a, b, k, Settings::default())?;
+    let base = lp.grid(a, &a_cl)?;
+    let nan = C::new(f64::NAN, f64::NAN);
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let grid = lp.loop_grid(&base, &(&a_cl - b.column(i) * k.row(i)))?;
+            let upper: Vec<C> = grid
+                .par_iter()
+                .map(|&t| lp.g_ii(t, i).map_or(nan, |g| -g / (g + 1.0)))
+                .map(|l| if l.re.is_finite() && l.im.is_finite() { l } else { nan })
+                .collect();
+            let lower = upper.iter().rev().map(|l| l.conj());
+            Ok(NyquistCurve {
+                input: name.clone(),
+                points: lower.chain(upper.iter().copied()).collect(),
+            })
+        })
+        .collect()
+}
+
+/// The disk of L-plane points a loop with balanced disk margin α keeps out of (open):
+/// L = −1/f for the factors f of [`DiskMargin`], centre −(γ₊ + γ₋)/2 and radius
+/// (γ₊ − γ₋)/2 on the real axis from −γ₊ to −γ₋, γ± = (2 ± α)/(2 ∓ α); None for α ≥ 2
+/// (a half-plane) or a non-finite α.
+pub fn exclusion_disk(alpha: f64) -> Option<(f64, f64)> {
+    if !(alpha.is_finite() && alpha > 0.0 && alpha < 2.0) {
+        return None;
+    }
+    let (up, down) = ((2.0 + alpha) / (2.0 - alpha), (2.0 - alpha) / (2.0 + alpha));
+    Some((-(up + down) / 2.0, (up - down) / 2.0))
+}
+
 /// Shapes and finiteness of the data (the CLI's plants are validated already).
 fn check(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>, ts: f64, inputs: &[String]) -> Result<()> {
     let (n, m) = (a.nrows(), b.ncols());
@@ -388,7 +448,7 @@ impl Loop {
             true => *linalg::singular_values(&shifted).ok()?.last()?,
             false => 1.0 / r.norm(),
         };
-        if !(s_min > 0.0) {
+        if s_min.is_nan() || s_min <= 0.0 {
             return None;
         }
         // Frobenius norms: upper bounds of the spectral ones, so the gap bound stays valid.

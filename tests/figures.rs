@@ -471,3 +471,53 @@ fn without_finite_limits_there_are_no_limit_lines() {
     assert!(!out.contains("stroke-dasharray"));
     assert!(!texts(&doc).iter().any(|s| s == "limit"));
 }
+
+/// The Nyquist figure of the bundled plant's LQR loops: one panel per loop with the curve and
+/// the exclusion disk, and the curve (sampled densely) never inside the disk its disk margin
+/// excludes, while touching it: the nearest sample is within 1e-3 of the boundary (the grid,
+/// not the refined peak frequency, sets how close).
+#[test]
+fn nyquist_figure_has_the_curve_outside_the_disk_margins_disk() {
+    let p = bundled();
+    for (label, k) in designs(&p) {
+        let m = ngdctl::margins::analyse(&p.a, &p.b, &k, p.sample_time, &p.inputs).unwrap();
+        let curves = ngdctl::margins::nyquist(&p.a, &p.b, &k, p.sample_time, &p.inputs).unwrap();
+        assert_eq!(curves.len(), 1);
+        let alpha = m.loops[0].disk.alpha;
+        let (c, r) = ngdctl::margins::exclusion_disk(alpha).unwrap();
+        // The disk's real intercepts are −1/γ for the guaranteed gains γ of the disk margin.
+        let gu = m.loops[0].disk.gain_upper.unwrap();
+        assert!(
+            (c - r + gu).abs() < 1e-12 && (c + r + 1.0 / gu).abs() < 1e-12,
+            "{label}"
+        );
+        let gap = curves[0]
+            .points
+            .iter()
+            .filter(|z| z.re.is_finite())
+            .map(|z| (z - Complex::new(c, 0.0)).norm() - r)
+            .fold(f64::INFINITY, f64::min);
+        assert!(gap > -1e-9 && gap < 1e-3, "{label}: alpha {alpha}, nearest gap {gap}");
+        let out = svg::nyquist_figure(
+            &[svg::NyquistLoop {
+                input: &curves[0].input,
+                points: &curves[0].points,
+                disk: Some((c, r)),
+                alpha,
+            }],
+            None,
+        );
+        save(&format!("nyquist_{}", label.replace([' ', '='], "")), &out);
+        let doc = parse(&out);
+        // The curve (pieces inside the window: at least one path) and the disk, plus their
+        // legend samples.
+        assert!(stroked(&doc, &svg::series_color(0, 2)) >= 2, "{label}");
+        assert_eq!(stroked(&doc, &svg::series_color(1, 2)), 1 + 1, "{label}");
+        let t = texts(&doc);
+        assert!(
+            t.iter().any(|s| s == "Re L") && t.iter().any(|s| s.contains("disk margin")),
+            "{t:?}"
+        );
+        assert!(ink(&raster(&out, 2.0), &svg::series_color(0, 2)) > 50);
+    }
+}

@@ -153,6 +153,9 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet
                 output.plot_size,
             ),
         );
+        if let Some(figure) = nyquist(r, output) {
+            fs.add("nyquist.svg", figure);
+        }
     }
     let mut summary = json::value(&ControllerSummary {
         envelope: Envelope::new(r.command),
@@ -170,6 +173,27 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet
     });
     fs.add_marker(&mut summary);
     (fs, summary)
+}
+
+/// nyquist.svg: every input loop's Nyquist curve with its disk margin's exclusion disk;
+/// None when the margins were not computed (an unstable loop, a numerical failure).
+fn nyquist(r: &ControllerResult, output: &Output) -> Option<String> {
+    let plant = r.plant;
+    if r.margins.status != "computed" {
+        return None;
+    }
+    let curves = crate::margins::nyquist(&plant.a, &plant.b, r.k, plant.sample_time, &plant.inputs).ok()?;
+    let loops: Vec<svg::NyquistLoop> = curves
+        .iter()
+        .zip(&r.margins.loops)
+        .map(|(c, m)| svg::NyquistLoop {
+            input: &c.input,
+            points: &c.points,
+            disk: crate::margins::exclusion_disk(m.disk.alpha),
+            alpha: m.disk.alpha,
+        })
+        .collect();
+    Some(svg::nyquist_figure(&loops, output.plot_size))
 }
 
 /// Writes a controller's files, with its trajectory `tr`, to `--out` or

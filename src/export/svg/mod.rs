@@ -27,12 +27,14 @@ use std::str::FromStr;
 mod axis;
 mod eigenvalues;
 mod legend;
+mod nyquist;
 mod panels;
 mod price;
 mod sweep;
 mod trajectories;
 
 pub use eigenvalues::eigenvalue_map;
+pub use nyquist::{nyquist_figure, NyquistLoop};
 pub use price::price_figure;
 pub use sweep::sweep_figure;
 pub use trajectories::trajectory_figure;
