@@ -49,6 +49,7 @@ pub mod report;
 pub mod riccati;
 pub mod robust;
 pub mod sim;
+pub mod tracking;
 pub mod uncertainty;
 pub mod weights;
 

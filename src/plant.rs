@@ -79,6 +79,10 @@ pub struct Plant {
     /// The measured outputs y = C x + D u + v (`C`, `D`, `V`, `outputs`, `output_units`);
     /// `None` when the file gives no C (full-state feedback only).
     pub measurement: Option<Measurement>,
+    /// The outputs that follow a reference ([`crate::tracking`]): for integral action this
+    /// plant is the augmented one (the integrator states ξ after the plant's n states), for
+    /// the feedforward the plant itself; `None` for a plant file as read.
+    pub tracking: Option<crate::tracking::Tracking>,
 }
 
 /// Measured outputs y[k] = C x[k] + D u[k] + v[k], v[k] ~ N(0, V), white and independent of
@@ -690,6 +694,7 @@ pub fn validate(spec: PlantSpec, origin: &str) -> Result<Plant> {
     Ok(Plant {
         uncertainty,
         measurement,
+        tracking: None,
         uncontrollable,
         name,
         description: spec.description,

@@ -8,7 +8,7 @@ use std::path::Path;
 /// Layers from the bottom: a module may name modules of its own layer or below.
 const LAYERS: &[&[&str]] = &[
     &["error", "format", "grid", "linalg"],
-    &["c2d", "plant", "controllability", "limits", "uncertainty"],
+    &["c2d", "plant", "controllability", "limits", "uncertainty", "tracking"],
     &["ngd", "riccati", "weights", "lqr", "kalman"],
     &["sim", "metrics", "margins", "robust"],
     &["report"],
