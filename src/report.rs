@@ -963,9 +963,63 @@ pub struct ControllerSummary<'a> {
     pub trajectory: TrajectoryReport<'a>,
     /// Stability margins of the loop broken at the plant input (docs/outputs.md, "Margins").
     pub margins: &'a crate::margins::Margins,
+    /// The tracked outputs and the reference gains (`--track`, `--feedforward`); null when
+    /// the plant tracks nothing.
+    pub tracking: Option<TrackingReport<'a>>,
     /// The controller's own keys.
     #[serde(flatten)]
     pub controller: &'a ControllerReport<'a>,
+}
+
+/// The set-point tracking of a controller folder (docs/theory.md (g)): integral action on the
+/// augmented plant (`gain` is K_z = [K_x, K_i] on z = [x; ξ]) or the feedforward N̄ of
+/// u = K x + N̄ r on the plant itself.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackingReport<'a> {
+    /// `integral` (u = K_x x + K_i ξ, ξ[k+1] = ξ[k] + Ts (r[k] − y_t[k])) or `feedforward`
+    /// (u = K x + N̄ r).
+    pub mode: &'static str,
+    /// The tracked outputs' names, in the order of r.
+    pub outputs: &'a [String],
+    /// Their 1-based rows of the plant's C.
+    pub output_rows: Vec<usize>,
+    /// C_t (p_t×n): the tracked rows of C on the plant's n states.
+    #[serde(rename = "C_t", serialize_with = "rows")]
+    pub c_t: &'a DMatrix<f64>,
+    /// D_t (p_t×m): the tracked rows of D.
+    #[serde(rename = "D_t", serialize_with = "rows")]
+    pub d_t: &'a DMatrix<f64>,
+    /// The integrator states' names (`int_e_<output>`, the last p_t states); null for
+    /// `feedforward`.
+    pub integrator_states: Option<Vec<String>>,
+    /// K_x (m×n): the gain on the plant's states; null for `feedforward`.
+    #[serde(rename = "K_x", serialize_with = "optional_rows")]
+    pub k_x: Option<&'a DMatrix<f64>>,
+    /// K_i (m×p_t): the gain on the integrators ξ (input unit per output unit·s); null for
+    /// `feedforward`.
+    #[serde(rename = "K_i", serialize_with = "optional_rows")]
+    pub k_i: Option<&'a DMatrix<f64>>,
+    /// N̄ = [C_t (I − A − BK)⁻¹ B + D_t]⁻¹ (m×p_t, input unit per output unit); null for
+    /// `integral`.
+    #[serde(rename = "N_bar", serialize_with = "optional_rows")]
+    pub n_bar: Option<&'a DMatrix<f64>>,
+}
+
+impl<'a> TrackingReport<'a> {
+    /// The report of the plant's tracking with the gains `g` of its controller.
+    pub fn new(t: &'a crate::tracking::Tracking, g: &'a crate::tracking::ReferenceGains) -> Self {
+        TrackingReport {
+            mode: if t.integral { "integral" } else { "feedforward" },
+            outputs: &t.names,
+            output_rows: t.outputs.iter().map(|i| i + 1).collect(),
+            c_t: &t.c_t,
+            d_t: &t.d_t,
+            integrator_states: t.integral.then(|| t.integrator_names()),
+            k_x: g.k_x.as_ref(),
+            k_i: g.k_i.as_ref(),
+            n_bar: g.n_bar.as_ref(),
+        }
+    }
 }
 
 /// The sign convention every controller document states.

@@ -53,6 +53,9 @@ pub enum Source {
         r: MatSpec,
         /// The cross weight N (n×m); `None` is zero.
         n: Option<MatSpec>,
+        /// `Qi`: the integrators' weight (p_t×p_t) of a plant augmented for tracking
+        /// ([`crate::tracking::augment`]); `None`: I.
+        qi: Option<MatSpec>,
     },
     /// The plant file's `[lqr.NAME]` table.
     Plant(String),
@@ -95,57 +98,93 @@ impl std::str::FromStr for WeightSpec {
 
 impl WeightSpec {
     /// The weights for `plant`, validated: shapes, symmetry and a positive semidefinite
-    /// joint weight. Every problem is one [`Error::Usage`] line naming the spec.
+    /// joint weight. Every problem is one [`Error::Usage`] line naming the spec. For a plant
+    /// augmented with p_t integrators ([`crate::tracking::augment`], n = n_x + p_t states) a
+    /// Q of the plant's n_x states (s·I means s·I of n_x, diag with n_x entries, an n_x×n_x
+    /// matrix) becomes Q_z = blkdiag(Q, Qi) with `Qi` (missing: I; s·I, diag or p_t×p_t), and
+    /// an n_x×m N gets zero rows for the integrators; a Q of all n states is used as given
+    /// (then `Qi` is an error).
     pub fn resolve(&self, plant: &Plant) -> Result<LqrWeights> {
-        self.resolve_in(plant.n(), plant.m(), &plant.lqr, &plant.origin)
+        let tracked = plant.tracking.as_ref().filter(|t| t.integral).map_or(0, |t| t.p());
+        self.resolve_in(plant.n(), plant.m(), tracked, &plant.lqr, &plant.origin)
     }
 
     /// [`resolve`](Self::resolve) for n states and m inputs without a plant (no `[lqr.*]`
-    /// tables: a NAME is an error).
+    /// tables: a NAME is an error; no integrators).
     pub fn to_weights(&self, n: usize, m: usize) -> Result<LqrWeights> {
-        self.resolve_in(n, m, &[], "the plant")
+        self.resolve_in(n, m, 0, &[], "the plant")
     }
 
-    fn resolve_in(&self, n: usize, m: usize, tables: &[NamedWeights], origin: &str) -> Result<LqrWeights> {
+    /// The weights for n states (the last `tracked` of them integrators) and m inputs.
+    fn resolve_in(
+        &self,
+        n: usize,
+        m: usize,
+        tracked: usize,
+        tables: &[NamedWeights],
+        origin: &str,
+    ) -> Result<LqrWeights> {
         let what = match &self.source {
             Source::Plant(name) => format!("{SUBJECT} \"{name}\" ([lqr.{name}] in {origin})"),
             Source::Inline { .. } => format!("{SUBJECT} \"{self}\""),
         };
-        let w = match &self.source {
-            Source::Inline { q, r, n: cross } => LqrWeights {
-                q: q.build(&what, "Q", n, &format!("n = {n} states"))?,
-                r: r.build(&what, "R", m, &format!("m = {m} inputs"))?,
-                n: match cross {
-                    None | Some(MatSpec::ScaledIdentity(_)) => None,
-                    Some(c) => Some(c.build(&what, "N", n, "")?),
-                },
-            },
-            Source::Plant(name) => {
-                let Some(t) = tables.iter().find(|t| &t.name == name) else {
-                    let have: Vec<&str> = tables.iter().map(|t| t.name.as_str()).collect();
-                    let have = match have.is_empty() {
-                        true => "it has none".to_string(),
-                        false => format!("it has {}", have.join(", ")),
-                    };
-                    return Err(Error::Usage(format!(
-                        "{SUBJECT} \"{name}\": {origin} has no [lqr.{name}] table ({have}); inline weights are KEY=VALUE, e.g. Q=I,R=1"
-                    )));
+        let nx = n - tracked;
+        let (w, qi) = match &self.source {
+            Source::Inline { q, r, n: cross, qi } => {
+                // s·I and diag of n_x entries are the plant states' weight; of n, all of Q.
+                let q_dim = match q {
+                    MatSpec::Diag(d) if d.len() == n => n,
+                    _ => nx,
                 };
-                let build = |x: &Option<MatrixOrScalar>, dim: usize| match x {
-                    None => DMatrix::identity(dim, dim),
-                    Some(MatrixOrScalar::Scalar(s)) => DMatrix::identity(dim, dim) * *s,
-                    Some(MatrixOrScalar::Matrix(rows)) => from_rows(rows),
+                let w = LqrWeights {
+                    q: q.build(&what, "Q", q_dim, &format!("n = {q_dim} states"))?,
+                    r: r.build(&what, "R", m, &format!("m = {m} inputs"))?,
+                    n: match cross {
+                        None | Some(MatSpec::ScaledIdentity(_)) => None,
+                        Some(c) => Some(c.build(&what, "N", n, "")?),
+                    },
                 };
-                LqrWeights {
-                    q: build(&t.q, n),
-                    r: build(&t.r, m),
-                    n: t.n.as_deref().map(from_rows),
-                }
+                let qi = match qi {
+                    Some(_) if tracked == 0 => {
+                        return Err(Error::Usage(format!(
+                            "{what}: Qi: the integrators' weight is for a plant with integral action (--track)"
+                        )))
+                    }
+                    Some(qi) => Some(qi.build(&what, "Qi", tracked, &format!("p_t = {tracked} tracked outputs"))?),
+                    None => None,
+                };
+                (w, qi)
             }
+            Source::Plant(name) => (self.table(name, tables, origin, nx, m)?, None),
         };
+        let w = with_integrators(&what, w, qi, nx, tracked)?;
         riccati::check_shapes(&what, &w, n, m)?;
         riccati::check_joint_psd(&what, &w)?;
         Ok(w)
+    }
+
+    /// The plant file's `[lqr.NAME]` weights (s·I of `n` states, `m` inputs).
+    fn table(&self, name: &str, tables: &[NamedWeights], origin: &str, n: usize, m: usize) -> Result<LqrWeights> {
+        let Some(t) = tables.iter().find(|t| t.name == name) else {
+            let have: Vec<&str> = tables.iter().map(|t| t.name.as_str()).collect();
+            let have = match have.is_empty() {
+                true => "it has none".to_string(),
+                false => format!("it has {}", have.join(", ")),
+            };
+            return Err(Error::Usage(format!(
+                "{SUBJECT} \"{name}\": {origin} has no [lqr.{name}] table ({have}); inline weights are KEY=VALUE, e.g. Q=I,R=1"
+            )));
+        };
+        let build = |x: &Option<MatrixOrScalar>, dim: usize| match x {
+            None => DMatrix::identity(dim, dim),
+            Some(MatrixOrScalar::Scalar(s)) => DMatrix::identity(dim, dim) * *s,
+            Some(MatrixOrScalar::Matrix(rows)) => from_rows(rows),
+        };
+        Ok(LqrWeights {
+            q: build(&t.q, n),
+            r: build(&t.r, m),
+            n: t.n.as_deref().map(from_rows),
+        })
     }
 
     /// Whether the weights are more than s·I and diagonal matrices (then the command writes
@@ -153,7 +192,7 @@ impl WeightSpec {
     pub fn is_full(&self) -> bool {
         match &self.source {
             Source::Plant(_) => true,
-            Source::Inline { q, r, n } => {
+            Source::Inline { q, r, n, .. } => {
                 matches!(q, MatSpec::Full { .. })
                     || matches!(r, MatSpec::Full { .. })
                     || matches!(n, Some(MatSpec::Full { .. }))
@@ -165,7 +204,7 @@ impl WeightSpec {
     pub fn origin(&self) -> &'static str {
         match &self.source {
             Source::Plant(_) => "plant",
-            Source::Inline { q, r, n } => {
+            Source::Inline { q, r, n, .. } => {
                 let file = |m: &MatSpec| matches!(m, MatSpec::Full { file: Some(_), .. });
                 if file(q) || file(r) || n.as_ref().is_some_and(file) {
                     "file"
@@ -193,6 +232,39 @@ impl MatSpec {
     }
 }
 
+/// Q_z = blkdiag(Q, Qi) (Qi missing: I) and N padded with zero rows when Q is the plant
+/// states' n_x×n_x weight of a plant with `tracked` integrators; a Q of another size is left
+/// for [`riccati::check_shapes`] (with a given Qi it is an error here).
+fn with_integrators(
+    what: &str,
+    w: LqrWeights,
+    qi: Option<DMatrix<f64>>,
+    nx: usize,
+    tracked: usize,
+) -> Result<LqrWeights> {
+    if tracked == 0 {
+        return Ok(w);
+    }
+    if w.q.nrows() != nx || w.q.ncols() != nx {
+        return match qi {
+            Some(_) => Err(Error::Usage(format!(
+                "{what}: Qi: given with a Q of {}x{}; Qi extends a Q of the {nx} plant states (a Q of all {} states is used as given)",
+                w.q.nrows(),
+                w.q.ncols(),
+                nx + tracked
+            ))),
+            None => Ok(w),
+        };
+    }
+    let qi = qi.unwrap_or_else(|| DMatrix::identity(tracked, tracked));
+    let q = crate::linalg::block2(&w.q, &DMatrix::zeros(nx, tracked), &DMatrix::zeros(tracked, nx), &qi);
+    let n = w.n.map(|c| match c.nrows() == nx {
+        true => c.insert_rows(nx, tracked, 0.0),
+        false => c,
+    });
+    Ok(LqrWeights { q, r: w.r, n })
+}
+
 fn from_rows(rows: &[Vec<f64>]) -> DMatrix<f64> {
     let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
     DMatrix::from_fn(r, c, |i, j| rows[i][j])
@@ -202,9 +274,9 @@ fn from_rows(rows: &[Vec<f64>]) -> DMatrix<f64> {
 /// parses back to the same spec (a file is shown by its path).
 impl std::fmt::Display for WeightSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (q, r, n) = match &self.source {
+        let (q, r, n, qi) = match &self.source {
             Source::Plant(name) => return f.write_str(name),
-            Source::Inline { q, r, n } => (q, r, n),
+            Source::Inline { q, r, n, qi } => (q, r, n, qi),
         };
         // s·I is `sI` for Q and the bare `s` for R (as in the label).
         let show = |m: &MatSpec, id: &str| match m {
@@ -217,6 +289,9 @@ impl std::fmt::Display for WeightSpec {
         write!(f, "Q={},R={}", show(q, "I"), show(r, ""))?;
         if let Some(n) = n {
             write!(f, ",N={}", show(n, ""))?;
+        }
+        if let Some(qi) = qi {
+            write!(f, ",Qi={}", show(qi, "I"))?;
         }
         Ok(())
     }
@@ -239,7 +314,7 @@ fn fnv1a(s: &str) -> u64 {
     })
 }
 
-fn label(q: &MatSpec, r: &MatSpec, n: Option<&MatSpec>) -> String {
+fn label(q: &MatSpec, r: &MatSpec, n: Option<&MatSpec>, qi: Option<&MatSpec>) -> String {
     let part = |m: &MatSpec, id_suffix: &str| match m {
         MatSpec::ScaledIdentity(s) => format!("{}{id_suffix}", format::spec(*s)),
         MatSpec::Diag(d) => format!("diag{}", join(d, "_")),
@@ -248,6 +323,9 @@ fn label(q: &MatSpec, r: &MatSpec, n: Option<&MatSpec>) -> String {
     let mut full = format!("q{}-r{}", part(q, "i"), part(r, ""));
     if let Some(n @ MatSpec::Full { .. }) = n {
         full += &format!("-n{}", part(n, ""));
+    }
+    if let Some(qi) = qi {
+        full += &format!("-qi{}", part(qi, "i"));
     }
     if full.len() <= MAX_LABEL {
         return full;
@@ -378,7 +456,7 @@ impl<'a> Parser<'a> {
         }
     }
 
-    fn err(&self, key: Option<char>, msg: String) -> Error {
+    fn err(&self, key: Option<&str>, msg: String) -> Error {
         let key = key.map(|k| format!("{k}: ")).unwrap_or_default();
         Error::Usage(format!("{SUBJECT} \"{}\": {key}{msg}", self.src))
     }
@@ -441,7 +519,7 @@ impl<'a> Parser<'a> {
             }
         }
         items.push((start, n));
-        let mut slots: [Option<(MatSpec, usize)>; 3] = [None, None, None];
+        let mut slots: [Option<(MatSpec, usize)>; 4] = [None, None, None, None];
         for (from, to) in items {
             let (from, to) = self.trim(from, to);
             if from == to {
@@ -459,13 +537,14 @@ impl<'a> Parser<'a> {
             };
             let (kf, kt) = self.trim(from, eq);
             let (key, slot) = match self.text(kf, kt).as_str() {
-                "Q" | "q" => ('Q', 0),
-                "R" | "r" => ('R', 1),
-                "N" | "n" => ('N', 2),
+                "Q" | "q" => ("Q", 0),
+                "R" | "r" => ("R", 1),
+                "N" | "n" => ("N", 2),
+                "Qi" | "qi" | "QI" => ("Qi", 3),
                 other => {
                     return Err(self.err(
                         None,
-                        format!("unknown key \"{other}\" at column {} (expected Q, R or N)", kf + 1),
+                        format!("unknown key \"{other}\" at column {} (expected Q, R, N or Qi)", kf + 1),
                     ))
                 }
             };
@@ -475,18 +554,18 @@ impl<'a> Parser<'a> {
             let value = self.value(key, eq + 1, to)?;
             slots[slot] = Some((value, kf + 1));
         }
-        let [q, r, cross] = slots.map(|s| s.map(|(m, _)| m));
+        let [q, r, cross, qi] = slots.map(|s| s.map(|(m, _)| m));
         let q = q.unwrap_or(MatSpec::ScaledIdentity(1.0));
         let r = r.unwrap_or(MatSpec::ScaledIdentity(1.0));
-        let label = label(&q, &r, cross.as_ref());
+        let label = label(&q, &r, cross.as_ref(), qi.as_ref());
         Ok(WeightSpec {
-            source: Source::Inline { q, r, n: cross },
+            source: Source::Inline { q, r, n: cross, qi },
             label,
         })
     }
 
     /// `@PATH` (to `to`) as a full matrix.
-    fn file(&self, key: char, from: usize, to: usize) -> Result<MatSpec> {
+    fn file(&self, key: &'static str, from: usize, to: usize) -> Result<MatSpec> {
         let (pf, pt) = self.trim(from + 1, to);
         let path = self.text(pf, pt);
         if path.is_empty() {
@@ -497,7 +576,7 @@ impl<'a> Parser<'a> {
     }
 
     /// `[[…],…]` spanning exactly chars[from..to].
-    fn matrix(&self, key: char, from: usize, to: usize) -> Result<MatSpec> {
+    fn matrix(&self, key: &'static str, from: usize, to: usize) -> Result<MatSpec> {
         let garbage = |i: usize, after: &str| {
             self.err(
                 Some(key),
@@ -560,7 +639,7 @@ impl<'a> Parser<'a> {
     }
 
     /// Parses the value in chars[from..to] (untrimmed).
-    fn value(&self, key: char, from: usize, to: usize) -> Result<MatSpec> {
+    fn value(&self, key: &'static str, from: usize, to: usize) -> Result<MatSpec> {
         let (from, to) = self.trim(from, to);
         if from == to {
             return Err(self.err(Some(key), format!("empty value at column {}", from + 1)));
@@ -570,7 +649,7 @@ impl<'a> Parser<'a> {
             '[' => return self.matrix(key, from, to),
             _ => {}
         }
-        if key == 'N' {
+        if key == "N" {
             // N is n×m: a matrix, or 0.
             return match self.number(key, from, to, Sign::Any)? {
                 Some((x, next)) if x == 0.0 && self.skip_ws(next, to) == to => Ok(MatSpec::ScaledIdentity(0.0)),
@@ -673,7 +752,7 @@ impl<'a> Parser<'a> {
 
     /// Scans `[+-]? (d+ [. d*] | . d+) ([eE] [+-]? d+)?` at `i`; `None` if no number
     /// starts there. Checks finiteness and the sign rule.
-    fn number(&self, key: char, i: usize, to: usize, sign: Sign) -> Result<Option<(f64, usize)>> {
+    fn number(&self, key: &'static str, i: usize, to: usize, sign: Sign) -> Result<Option<(f64, usize)>> {
         let c = |j: usize| if j < to { Some(self.chars[j]) } else { None };
         let digits = |mut j: usize| {
             while c(j).is_some_and(|d| d.is_ascii_digit()) {

@@ -119,7 +119,7 @@ impl CertifyRun {
     /// Checks α and λ, loads the plant, then reads the gain against the plant's m and n.
     fn from_args(args: CertifyArgs) -> Result<Self> {
         let params = super::ngd_results::params(args.alpha, args.lambda)?;
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), None)?;
         let mut k = read_gain(&args.gain, &plant)?;
         if args.gain_sign == GainSign::Minus {
             k = -k;

@@ -81,6 +81,8 @@ pub struct CompareArgs {
     pub solver: super::ngd_results::SolverArg,
     #[command(flatten)]
     pub limits: super::limit_args::LimitArgs,
+    #[command(flatten)]
+    pub track: super::track_args::TrackArgs,
 }
 
 /// The controller behind a row.
@@ -174,7 +176,7 @@ impl CompareRun {
         }
         // The plant before the specs: a spec's @FILE is read with them, and a missing plant
         // file is reported first (exit 3).
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), Some(&args.track))?;
         let specs = lqr::parse_specs(&raw)?;
         let cost_spec = weights::parse_weight_spec(&args.cost).map_err(design::cost_error)?;
         let cost = cost_spec.resolve(&plant).map_err(design::cost_error)?;
@@ -210,7 +212,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let entries = controllers(&run)?;
     let curve = price_curve(&run)?;
     let root = run.output.dir_or_default(&run.plant, "compare");
-    let (sets, summary) = file_sets(&run, &entries, curve.as_deref(), &root);
+    let (sets, summary) = file_sets(&run, &entries, curve.as_deref(), &root)?;
     outputs::commit(
         &run.output,
         &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
@@ -324,7 +326,7 @@ fn file_sets(
     entries: &[Entry],
     curve: Option<&[PricePoint]>,
     root: &Path,
-) -> (Vec<(PathBuf, FileSet)>, Value) {
+) -> Result<(Vec<(PathBuf, FileSet)>, Value)> {
     let plant = &run.plant;
     let mut sets: Vec<(PathBuf, FileSet)> = Vec::new();
     for e in entries {
@@ -333,7 +335,7 @@ fn file_sets(
             Controller::Lqr(c) => lqr::controller_result(plant, c),
         };
         result.command = "compare";
-        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output);
+        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output)?;
         sets.push((root.join(&e.label), fs));
     }
     let (header, rows) = metrics_table(plant, entries, run.lqr_optimum);
@@ -364,7 +366,7 @@ fn file_sets(
     let mut summary = summary_json(run, entries, curve);
     top.add_marker(&mut summary);
     sets.push((root.to_path_buf(), top));
-    (sets, summary)
+    Ok((sets, summary))
 }
 
 /// The paper's Figure 2/3 layout: NGD designs, LQR designs, and all of them, each a stack

@@ -46,6 +46,8 @@ pub struct DesignArgs {
     pub cost: Option<String>,
     #[command(flatten)]
     pub limits: super::limit_args::LimitArgs,
+    #[command(flatten)]
+    pub track: super::track_args::TrackArgs,
 }
 
 /// `--lambda`: a value or `min`.
@@ -117,7 +119,7 @@ impl DesignRun {
                 name.as_str()
             )));
         }
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), Some(&args.track))?;
         let target = match (args.lambda, fastest) {
             (Some(Lambda::Min), _) => Target::MinLambda { alpha: params.alpha },
             (_, true) if plant.limits.is_active() => Target::MinLambda { alpha: params.alpha },

@@ -27,7 +27,7 @@ struct KalmanRun {
 
 impl KalmanRun {
     fn from_args(args: KalmanArgs) -> Result<Self> {
-        let (plant, output) = options::load(args.common, None)?;
+        let (plant, output) = options::load(args.common, None, None)?;
         Ok(KalmanRun { plant, output })
     }
 }

@@ -26,6 +26,8 @@ pub struct LqrArgs {
     pub lqr: Vec<String>,
     #[command(flatten)]
     pub riccati: RiccatiArg,
+    #[command(flatten)]
+    pub track: super::track_args::TrackArgs,
 }
 
 /// `lqr`'s arguments, checked: the plant first (a missing plant file is exit 3 even when a
@@ -40,7 +42,7 @@ struct LqrRun {
 
 impl LqrRun {
     fn from_args(args: LqrArgs) -> Result<Self> {
-        let (plant, output) = options::load(args.common, None)?;
+        let (plant, output) = options::load(args.common, None, Some(&args.track))?;
         let specs = results::parse_specs(&args.lqr)?;
         Ok(LqrRun {
             plant,
@@ -73,7 +75,7 @@ pub fn run(args: LqrArgs) -> Result<()> {
         };
         let result = results::controller_result(&plant, c);
         let tr = crate::sim::from_x0(&plant, &c.design.solution.k, output.steps);
-        let (fs, summary) = outputs::files(&result, &tr, &output);
+        let (fs, summary) = outputs::files(&result, &tr, &output)?;
         staged.push((dir, fs, summary, result.margins));
     }
     outputs::commit(

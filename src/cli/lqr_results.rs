@@ -155,6 +155,7 @@ pub fn text(plant: &Plant, c: &LqrController, margins: &crate::margins::Margins,
         format::sig(c.design.stationary_covariance.trace())
     );
     t += &outputs::margins_text(plant, margins);
+    t += &outputs::tracking_text(plant, &c.design.solution.k);
     t += &format!("wrote {}\n", dir.display());
     t
 }

@@ -15,6 +15,7 @@ mod outputs;
 mod plant;
 mod robust;
 mod sweep;
+mod track_args;
 
 use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};

@@ -296,6 +296,7 @@ pub fn text(plant: &Plant, d: &NgdDesign, margins: &crate::margins::Margins, dir
         s += &method_line(a, d.attempts.len());
     }
     s += &outputs::margins_text(plant, margins);
+    s += &outputs::tracking_text(plant, &d.k);
     s += &format!("wrote {}\n", dir.display());
     s
 }

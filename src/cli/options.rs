@@ -7,6 +7,7 @@
 
 use super::limit_args::LimitArgs;
 use super::ngd_results::{shows_progress, FormulationArg, SolverArg};
+use super::track_args::TrackArgs;
 use super::{Common, Format, MAX_STEPS};
 use crate::error::{Error, Result};
 use crate::export::svg::PlotSize;
@@ -49,9 +50,10 @@ pub fn default_dir(plant: &Plant, folder: &str) -> PathBuf {
 }
 
 /// Checks `--steps`, loads the plant (its warnings go to stderr), lays `--u-max` / `--x-max`
-/// over the file's limits (`limits`: None for a command without them) and returns the plant
-/// with the output settings.
-pub fn load(common: Common, limits: Option<&LimitArgs>) -> Result<(Plant, Output)> {
+/// over the file's limits (`limits`: None for a command without them), then applies
+/// `--track` (the augmented plant) or `--feedforward` (`track`: None for a command without
+/// them) and returns the plant with the output settings.
+pub fn load(common: Common, limits: Option<&LimitArgs>, track: Option<&TrackArgs>) -> Result<(Plant, Output)> {
     if common.steps > MAX_STEPS {
         return Err(Error::Usage(format!(
             "--steps: at most {MAX_STEPS}, got {}",
@@ -64,6 +66,9 @@ pub fn load(common: Common, limits: Option<&LimitArgs>) -> Result<(Plant, Output
     }
     if let Some(limits) = limits {
         limits.apply(&mut plant)?;
+    }
+    if let Some(track) = track {
+        plant = track.apply(plant)?;
     }
     let progress = shows_progress(&common);
     let output = Output {

@@ -8,7 +8,8 @@ use crate::export::{self, csv, json, svg, FileSet, Wait};
 use crate::margins::Margins;
 use crate::plant::Plant;
 use crate::report::{
-    ControllerReport, ControllerSummary, Eigenvalue, Envelope, PlantReport, TrajectoryReport, SIGN_CONVENTION,
+    ControllerReport, ControllerSummary, Eigenvalue, Envelope, PlantReport, TrackingReport, TrajectoryReport,
+    SIGN_CONVENTION,
 };
 use crate::sim::Trajectory;
 use nalgebra::{Complex, DMatrix};
@@ -97,6 +98,34 @@ pub fn margins_text(plant: &Plant, m: &Margins) -> String {
     s
 }
 
+/// The tracking section of a text report: K_x and K_i of integral action, or N̄; empty for a
+/// plant that tracks nothing (or a feedforward that does not exist: files() reports that).
+pub fn tracking_text(plant: &Plant, k: &DMatrix<f64>) -> String {
+    let (Some(t), Ok(Some(g))) = (&plant.tracking, crate::tracking::reference_gains(plant, k)) else {
+        return String::new();
+    };
+    let list = |m: &DMatrix<f64>| {
+        let rows: Vec<String> = m
+            .row_iter()
+            .map(|r| r.iter().map(|x| crate::format::sig(*x)).collect::<Vec<_>>().join(", "))
+            .collect();
+        format!("[{}]", rows.join("; "))
+    };
+    let outputs = t.names.join(", ");
+    match (&g.k_x, &g.k_i, &g.n_bar) {
+        (Some(k_x), Some(k_i), _) => format!(
+            "tracking {outputs} with integral action (xi[k+1] = xi[k] + Ts (r - y)): u = K_x x + K_i xi, K_x = {}, K_i = {} (k_x.csv, k_i.csv)\n",
+            list(k_x),
+            list(k_i)
+        ),
+        (_, _, Some(n_bar)) => format!(
+            "tracking {outputs} by feedforward: u = K x + N_bar r, N_bar = [C_t (I - A - BK)^-1 B + D_t]^-1 = {} (feedforward.csv)\n",
+            list(n_bar)
+        ),
+        _ => String::new(),
+    }
+}
+
 /// compare's metrics.csv columns of the margins ([`margin_cells`]).
 pub const MARGIN_COLUMNS: [&str; 6] = [
     "disk_margin",
@@ -125,10 +154,22 @@ pub fn margin_cells(m: &Margins) -> Vec<String> {
 }
 
 /// Builds the file set of one controller; summary.json comes last and lists the files.
-pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet, Value) {
+/// With tracking also k_x.csv and k_i.csv (integral action) or feedforward.csv (N̄, one
+/// column per tracked output); a feedforward that does not exist is the error.
+pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> Result<(FileSet, Value)> {
     let plant = r.plant;
     let mut fs = FileSet::new();
     fs.add("gain.csv", csv::matrix(&plant.states, r.k));
+    let gains = crate::tracking::reference_gains(plant, r.k)?;
+    if let (Some(t), Some(g)) = (&plant.tracking, &gains) {
+        if let (Some(k_x), Some(k_i)) = (&g.k_x, &g.k_i) {
+            fs.add("k_x.csv", csv::matrix(&plant.states[..t.n_x()], k_x));
+            fs.add("k_i.csv", csv::matrix(&plant.states[t.n_x()..], k_i));
+        }
+        if let Some(n_bar) = &g.n_bar {
+            fs.add("feedforward.csv", csv::matrix(&t.names, n_bar));
+        }
+    }
     fs.add("closed_loop_eigenvalues.csv", csv::eigenvalues(r.eigenvalues));
     fs.add("p.csv", csv::matrix(&plant.states, r.p));
     fs.add(
@@ -166,16 +207,21 @@ pub fn files(r: &ControllerResult, tr: &Trajectory, output: &Output) -> (FileSet
             x0: &plant.x0[0],
         },
         margins: &r.margins,
+        tracking: plant
+            .tracking
+            .as_ref()
+            .zip(gains.as_ref())
+            .map(|(t, g)| TrackingReport::new(t, g)),
         controller: &r.summary,
     });
     fs.add_marker(&mut summary);
-    (fs, summary)
+    Ok((fs, summary))
 }
 
 /// Writes a controller's files, with its trajectory `tr`, to `--out` or
 /// `out/<plant>/<folder>/`, and returns the folder and summary.json.
 pub fn write(r: &ControllerResult, tr: &Trajectory, output: &Output, folder: &str) -> Result<(PathBuf, Value)> {
-    let (fs, summary) = files(r, tr, output);
+    let (fs, summary) = files(r, tr, output)?;
     let dir = output.dir_or_default(r.plant, folder);
     commit(output, &[(dir.clone(), &fs)])?;
     Ok((dir, summary))

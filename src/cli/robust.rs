@@ -95,7 +95,7 @@ impl RobustRun {
         } else {
             args.lqr.clone()
         };
-        let (plant, output) = options::load(args.common, None)?;
+        let (plant, output) = options::load(args.common, None, None)?;
         let uncertainty = plant.uncertainty.clone().ok_or_else(|| {
             Error::plant(
                 &plant.origin,

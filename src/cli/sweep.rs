@@ -120,7 +120,7 @@ impl SweepRun {
             .map(|&alpha| super::ngd_results::params(alpha, args.lambda))
             .collect::<Result<Vec<_>>>()?;
         let bar = std::io::stderr().is_terminal() && !args.common.quiet;
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), None)?;
         // The bar counts points; the per-solve progress of `design` stays off in a sweep.
         use super::ngd_results::{objective, ObjectiveName};
         if args.objective.name == ObjectiveName::Fastest {
