@@ -999,7 +999,7 @@ pub struct TrackingReport<'a> {
     /// `feedforward`.
     #[serde(rename = "K_i", serialize_with = "optional_rows")]
     pub k_i: Option<&'a DMatrix<f64>>,
-    /// N̄ = [C_t (I − A − BK)⁻¹ B + D_t]⁻¹ (m×p_t, input unit per output unit); null for
+    /// N̄ = [(C_t + D_t K)(I − A − BK)⁻¹ B + D_t]⁻¹ (m×p_t, input unit per output unit); null for
     /// `integral`.
     #[serde(rename = "N_bar", serialize_with = "optional_rows")]
     pub n_bar: Option<&'a DMatrix<f64>>,

@@ -17,8 +17,10 @@
 //! rank [A_z − λI, B_z] = p_t + rank [A − λI, B], and at λ = 1 it is the Rosenbrock rank.
 //!
 //! Without the integrator, a stabilizing u = K x + N̄ r holds y_t at a constant r in steady
-//! state when N̄ = [C_t (I − A − BK)⁻¹ B + D_t]⁻¹ (p_t = m): the closed loop's DC gain from
-//! u to y_t, inverted. It exists iff that DC gain is nonsingular, which for a stable A + BK
+//! state when N̄ = [(C_t + D_t K)(I − A − BK)⁻¹ B + D_t]⁻¹ (p_t = m): the closed loop's DC
+//! gain from N̄ r to y_t, inverted (x = (I − A − BK)⁻¹ B N̄ r and y_t = (C_t + D_t K) x +
+//! D_t N̄ r, since u itself feeds through D_t; with D_t = 0 it is the textbook
+//! [C_t (I − A − BK)⁻¹ B]⁻¹). It exists iff that DC gain is nonsingular, which for a stable A + BK
 //! is again "no transmission zero at z = 1" (state feedback moves no zero).
 
 use crate::error::{Error, Result};
@@ -303,7 +305,7 @@ fn augmented_name(name: &str, outputs: &[String]) -> String {
 pub fn with_feedforward(plant: &Plant, outputs: &[usize]) -> Result<Plant> {
     if outputs.len() != plant.m() {
         return Err(Error::Usage(format!(
-            "the feedforward N̄ = [C_t (I - A - BK)^-1 B + D_t]^-1 needs as many tracked outputs as inputs (m = {}), got {}",
+            "the feedforward N̄ = [(C_t + D_t K) (I - A - BK)^-1 B + D_t]^-1 needs as many tracked outputs as inputs (m = {}), got {}",
             plant.m(),
             outputs.len()
         )));
@@ -315,7 +317,7 @@ pub fn with_feedforward(plant: &Plant, outputs: &[usize]) -> Result<Plant> {
     })
 }
 
-/// The reference feedforward N̄ = [C_t (I − A − BK)⁻¹ B + D_t]⁻¹ (m×p_t, input unit per
+/// The reference feedforward N̄ = [(C_t + D_t K)(I − A − BK)⁻¹ B + D_t]⁻¹ (m×p_t, input unit per
 /// output unit) of u = K x + N̄ r on the unaugmented plant (A, B): in steady state y_t = r.
 /// An eigenvalue of A + BK at 1 is [`Error::Numerical`]; a singular DC gain (σ_min ≤ 1e-12
 /// σ_max: the tracked outputs have a zero at z = 1) is [`Error::Plant`] on `C`.
@@ -331,7 +333,7 @@ pub fn feedforward(
     let x = lu
         .solve(b)
         .ok_or_else(|| Error::Numerical("feedforward: A + BK has an eigenvalue at z = 1".into()))?;
-    let dc = &t.c_t * x + &t.d_t;
+    let dc = (&t.c_t + &t.d_t * k) * x + &t.d_t;
     let sv = linalg::singular_values(&dc)?;
     let smallest = sv.last().copied().unwrap_or(0.0);
     if sv.len() != dc.nrows() || smallest <= 1e-12 * sv[0] || !(smallest > 0.0) {
@@ -339,7 +341,7 @@ pub fn feedforward(
             origin,
             "C",
             format!(
-                "the closed-loop DC gain C_t (I - A - BK)^-1 B + D_t of {} is singular (the output has a zero at z = 1): no feedforward N̄ exists",
+                "the closed-loop DC gain (C_t + D_t K) (I - A - BK)^-1 B + D_t of {} is singular (the output has a zero at z = 1): no feedforward N̄ exists",
                 t.names.join(", ")
             ),
         ));

@@ -74,6 +74,8 @@ fn every_json_key_is_documented_in_outputs_md() {
             "design", "--alpha", "0.018", "--u-max", "10", "--lambda", "min", "--out", "dmin",
         ],
         vec!["design", "--alpha", "0.018", "--x-max", "10", "--out", "dx"],
+        vec!["design", "--alpha", "0.018", "--track", "theta", "--out", "dt"],
+        vec!["lqr", "--lqr", "Q=I,R=1", "--feedforward", "theta", "--out", "lf"],
         vec!["design", "--alpha", "0.018", "--objective", "cost", "--out", "dc"],
         vec!["design", "--alpha", "0.018", "--objective", "effort", "--out", "de"],
         vec!["certify", "--gain", "d/gain.csv", "--alpha", "0.018", "--out", "c"],

@@ -43,3 +43,4 @@ mod recovery;
 mod robust;
 mod strings;
 mod theory;
+mod tracking;

@@ -6,8 +6,8 @@ Usage (from the repository root):
     pip install -r tools/requirements.txt
     python3 tools/make_fixtures.py [--outdir tests/fixtures]
 
-Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives,dare_indefinite,margins,kalman}.json
-(`--only darex` for darex.json, `--only limits` for limits.json, `--only objectives` for
+Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives,dare_indefinite,margins,kalman,tracking}.json
+(`--only tracking` for tracking.json, `--only darex` for darex.json, `--only limits` for limits.json, `--only objectives` for
 objectives.json, `--only random_plants` for random_plants.json, `--only dare_indefinite` for
 dare_indefinite.json, `--only margins` for margins.json, `--only kalman` for kalman.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
@@ -2081,12 +2081,112 @@ def print_kalman(cases):
               f"dP={c['rel_diff_P_python_control_vs_scipy']:.1e} observable={c['observable']}")
 
 
+def toml_matrix_text(M):
+    return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in np.atleast_2d(M)) + "]"
+
+
+def tracking_plant_toml(name, Ts, A, B, W, C, D, V):
+    """A plant file for the Rust tests (numbers as shortest round-trip reprs)."""
+    return (f"name = '{name}'\nsample_time = {Ts!r}\nA = {toml_matrix_text(A)}\nB = {toml_matrix_text(B)}\n"
+            f"W = {toml_matrix_text(W)}\nC = {toml_matrix_text(C)}\nD = {toml_matrix_text(D)}\n"
+            f"V = {toml_matrix_text(V)}\n")
+
+
+def tracking_case(name, description, Ts, A, B, W, C, D, V, rows, Q, R, Qi, feedforward_rows):
+    """Integral action on rows `rows` of C (0-based) in ngdctl's convention (MATLAB lqi's
+    forward Euler): xi+ = xi + Ts (r - C_t x - D_t u); A_z = [[A, 0], [-Ts C_t, I]],
+    B_z = [[B], [-Ts D_t]], W_z = blkdiag(W, Ts^2 V_tt); the LQR gain of u = K_z z for
+    Q_z = blkdiag(Q, Qi), R by scipy's DARE on that NumPy-built plant, and (D_t = 0) by
+    python-control dlqr(A, B, blkdiag(Q, Ts^2 Qi), R, integral_action=C_t), whose integrator
+    is z+ = z + C_t x = -xi/Ts: K_x = -K_pc[:, :n], K_i = K_pc[:, n:] / Ts. The feedforward
+    N_bar = inv((C_f + D_f K) inv(I - A - B K) B + D_f) of the plain LQR gain K (Q, R) on rows
+    `feedforward_rows`, in NumPy."""
+    import control
+    from scipy.linalg import solve_discrete_are
+    n, m = B.shape
+    Ct, Dt = C[rows, :], D[rows, :]
+    pt = len(rows)
+    Az = np.block([[A, np.zeros((n, pt))], [-Ts * Ct, np.eye(pt)]])
+    Bz = np.vstack([B, -Ts * Dt])
+    Vtt = V[np.ix_(rows, rows)]
+    Wz = np.block([[W, np.zeros((n, pt))], [np.zeros((pt, n)), Ts ** 2 * Vtt]])
+    Qz = np.block([[Q, np.zeros((n, pt))], [np.zeros((pt, n)), Qi]])
+    P = solve_discrete_are(Az, Bz, Qz, R)
+    Kz = -np.linalg.solve(R + Bz.T @ P @ Bz, Bz.T @ P @ Az)
+    case = {"name": name, "description": description, "sample_time": Ts,
+            "toml": tracking_plant_toml(name, Ts, A, B, W, C, D, V),
+            "rows": [int(r) for r in rows], "Q": mat(Q), "R": mat(R), "Qi": mat(Qi),
+            "A_z": mat(Az), "B_z": mat(Bz), "W_z": mat(Wz),
+            "K_z_scipy": mat(Kz), "K_x_scipy": mat(Kz[:, :n]), "K_i_scipy": mat(Kz[:, n:]),
+            "closed_loop_radius": float(spectral_radius(Az + Bz @ Kz))}
+    if not np.any(Dt):
+        Kpc, _, _ = control.dlqr(A, B, Qz * np.block([[np.ones((n, n)), np.ones((n, pt))],
+                                                      [np.ones((pt, n)), Ts ** 2 * np.ones((pt, pt))]]),
+                                 R, integral_action=Ct)
+        Kpc = np.asarray(Kpc)
+        case["K_x_python_control"] = mat(-Kpc[:, :n])
+        case["K_i_python_control"] = mat(Kpc[:, n:] / Ts)
+        case["rel_diff_python_control_vs_scipy"] = float(
+            np.linalg.norm(np.hstack([-Kpc[:, :n], Kpc[:, n:] / Ts]) - Kz) / np.linalg.norm(Kz))
+    Kp, _, _ = control.dlqr(A, B, Q, R)
+    K = -np.asarray(Kp)
+    Cf, Df = C[feedforward_rows, :], D[feedforward_rows, :]
+    dc = (Cf + Df @ K) @ np.linalg.solve(np.eye(n) - A - B @ K, B) + Df
+    case["feedforward_rows"] = [int(r) for r in feedforward_rows]
+    case["K_lqr"] = mat(K)
+    case["N_bar"] = mat(np.linalg.inv(dc))
+    return case
+
+
+def make_tracking(outdir):
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "..", "plants", "qube_servo2.toml")
+    qube = load_plant_toml(path)
+    C, V = load_measurement_toml(path)
+    A, B, W = qube["A"], qube["B"], qube["W"]
+    cases = [tracking_case("qube_servo2_theta", "bundled plant, tracking theta (row 1 of C), Q = I, R = 1, Qi = 100",
+                           0.01, A, B, W, C, np.zeros((2, 1)), V, [0], np.eye(4), np.eye(1), 100 * np.eye(1), [0])]
+    rng = np.random.default_rng(SEED + 41)
+    n, m, p = 4, 2, 3
+    A = rng.standard_normal((n, n)) / np.sqrt(n) * 1.2
+    B = rng.standard_normal((n, m))
+    G = rng.standard_normal((n, n))
+    W = sym(G @ G.T / n + 0.1 * np.eye(n))
+    C = rng.standard_normal((p, n))
+    H = rng.standard_normal((p, p))
+    V = sym(H @ H.T / p + 0.05 * np.eye(p))
+    Q = sym(np.diag(rng.uniform(0.5, 2.0, n)))
+    cases.append(tracking_case("random_n4_m2_p3", "random: A = randn/sqrt(n)*1.2, B, C = randn, D = 0; "
+                               "tracking rows 3, 1 of C; Q = diag(U(0.5, 2)), R = diag(1, 2), Qi = diag(4, 9)",
+                               0.05, A, B, W, C, np.zeros((p, m)), V, [2, 0], Q, np.diag([1.0, 2.0]),
+                               np.diag([4.0, 9.0]), [2, 0]))
+    D = rng.standard_normal((p, m)) * 0.3
+    cases.append(tracking_case("random_n4_m2_p3_feedthrough", "the same plant with D = 0.3 randn (scipy only: "
+                               "python-control's integral_action has no D); tracking rows 2, 3",
+                               0.05, A, B, W, C, D, V, [1, 2], Q, np.diag([1.0, 2.0]), np.diag([4.0, 9.0]), [1, 2]))
+    gen = generator_info(
+        "Set-point tracking: ngdctl's augmented plant (MATLAB lqi's forward Euler, xi+ = xi + Ts (r - y_t)) "
+        "built in NumPy, its LQR gain by scipy solve_discrete_are and (D = 0) by python-control "
+        "dlqr(..., integral_action=C_t) mapped by xi = -Ts z (Q_pc = blkdiag(Q, Ts^2 Qi), K_x = -K_pc_x, "
+        "K_i = K_pc_z / Ts); the feedforward N_bar = inv((C_t + D_t K) inv(I - A - BK) B + D_t) of the LQR gain "
+        "(u = K x) in NumPy.", SEED + 41)
+    write_json(os.path.join(outdir, "tracking.json"), {"generator": gen, "cases": cases})
+    return cases
+
+
+def print_tracking(cases):
+    for c in cases:
+        d = c.get("rel_diff_python_control_vs_scipy")
+        print(f"  {c['name']:<30} rho={c['closed_loop_radius']:.6f} python-control vs scipy: "
+              f"{'-' if d is None else f'{d:.1e}'}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
     ap.add_argument("--only", choices=["random_plants", "darex", "limits", "objectives", "dare_indefinite", "margins",
-                                       "kalman"],
+                                       "kalman", "tracking"],
                     help="write only this fixture (random_plants.json, darex.json, limits.json, "
                          "objectives.json, dare_indefinite.json, margins.json or kalman.json)")
     args = ap.parse_args()
@@ -2124,6 +2224,9 @@ def main():
     if args.only == "kalman":
         print_kalman(make_kalman(outdir))
         return 0
+    if args.only == "tracking":
+        print_tracking(make_tracking(outdir))
+        return 0
 
     ngd = make_ngd(outdir)
     dare = make_dare(outdir, np.random.default_rng(SEED + 2))
@@ -2135,6 +2238,7 @@ def main():
     make_dare_indefinite(outdir, np.random.default_rng(SEED + 7))
     print_margins(make_margins(outdir))
     print_kalman(make_kalman(outdir))
+    print_tracking(make_tracking(outdir))
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))

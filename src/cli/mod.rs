@@ -47,12 +47,12 @@ pub struct Cli {
 pub enum Command {
     /// Synthesise and certify an NGD gain (Theorem 1) and write it with its trajectory.
     #[command(
-        after_help = "Examples:\n  ngdctl design --alpha 0.018\n  ngdctl design --alpha 0.018 --u-max 10 --lambda min\n  ngdctl design plants/qube_servo2.toml --alpha 0.018 --lambda 0.99 --out results/\n  ngdctl design --alpha 0.02 --format json --quiet"
+        after_help = "Examples:\n  ngdctl design --alpha 0.018\n  ngdctl design --alpha 0.018 --u-max 10 --lambda min\n  ngdctl design plants/qube_servo2.toml --alpha 0.018 --lambda 0.99 --out results/\n  ngdctl design --alpha 0.02 --format json --quiet\n  ngdctl design --alpha 0.018 --track theta        # integral action on the arm angle\n  ngdctl design --alpha 0.018 --feedforward theta  # the N-bar reference feedforward"
     )]
     Design(design::DesignArgs),
     /// Discrete LQR gains from the Riccati equation (doubling + Newton), one folder per --lqr spec.
     #[command(
-        after_help = "Examples:\n  ngdctl lqr --lqr Q=I,R=1\n  ngdctl lqr plants/qube_servo2.toml --lqr Q=0.001I,R=100 --lqr Q=5000*I,R=0.001 --out results/\n  ngdctl lqr --lqr Q=diag(1,1,10,10),R=0.1 --riccati plain --format json\n\nSign: u = K x with K = -(R + B'PB)^-1 B'PA; MATLAB's and python-control's dlqr return -K."
+        after_help = "Examples:\n  ngdctl lqr --lqr Q=I,R=1\n  ngdctl lqr plants/qube_servo2.toml --lqr Q=0.001I,R=100 --lqr Q=5000*I,R=0.001 --out results/\n  ngdctl lqr --lqr Q=diag(1,1,10,10),R=0.1 --riccati plain --format json\n  ngdctl lqr --track theta --lqr Q=I,R=1,Qi=100\n\nSign: u = K x with K = -(R + B'PB)^-1 B'PA; MATLAB's and python-control's dlqr return -K."
     )]
     Lqr(lqr::LqrArgs),
     /// The steady-state Kalman filter of the plant's measured outputs (C, V): gains, error covariances, poles.
@@ -62,7 +62,7 @@ pub enum Command {
     Kalman(kalman::KalmanArgs),
     /// NGD for each alpha and LQR for each spec on one plant: folders, metrics.csv, trajectories.csv.
     #[command(
-        after_help = "Examples:\n  ngdctl compare\n  ngdctl compare --lqr Q=I,R=1\n  ngdctl compare plants/qube_servo2.toml --alpha 0.01,0.02 --lqr Q=I,R=1 --lqr Q=5000I,R=0.001 --cost Q=diag(1,1,0,0),R=0.01\n  ngdctl compare --noise --seed 1 --runs 50 --steps 2000 --out results/compare\n  ngdctl compare --u-max 2          # which controllers keep |u| <= 2 V from x0\n\nDefaults: alpha in {0.01, 0.018, 0.025} and the LQR pairs (Q=0.001I,R=100), (Q=I,R=1), (Q=5000I,R=0.001), as in the paper."
+        after_help = "Examples:\n  ngdctl compare\n  ngdctl compare --lqr Q=I,R=1\n  ngdctl compare plants/qube_servo2.toml --alpha 0.01,0.02 --lqr Q=I,R=1 --lqr Q=5000I,R=0.001 --cost Q=diag(1,1,0,0),R=0.01\n  ngdctl compare --noise --seed 1 --runs 50 --steps 2000 --out results/compare\n  ngdctl compare --u-max 2          # which controllers keep |u| <= 2 V from x0\n  ngdctl compare --track theta --lqr Q=I,R=1,Qi=100\n\nDefaults: alpha in {0.01, 0.018, 0.025} and the LQR pairs (Q=0.001I,R=100), (Q=I,R=1), (Q=5000I,R=0.001), as in the paper."
     )]
     Compare(compare::CompareArgs),
     /// NGD designs over a grid of α (in parallel): ρ, Theorem 2's bound, Corollary 1's sensitivity.

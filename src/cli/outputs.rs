@@ -119,7 +119,7 @@ pub fn tracking_text(plant: &Plant, k: &DMatrix<f64>) -> String {
             list(k_i)
         ),
         (_, _, Some(n_bar)) => format!(
-            "tracking {outputs} by feedforward: u = K x + N_bar r, N_bar = [C_t (I - A - BK)^-1 B + D_t]^-1 = {} (feedforward.csv)\n",
+            "tracking {outputs} by feedforward: u = K x + N_bar r, N_bar = [(C_t + D_t K) (I - A - BK)^-1 B + D_t]^-1 = {} (feedforward.csv)\n",
             list(n_bar)
         ),
         _ => String::new(),

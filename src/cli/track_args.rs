@@ -19,7 +19,7 @@ pub struct TrackArgs {
     #[arg(long, value_name = "NAMES", value_delimiter = ',', conflicts_with = "feedforward")]
     pub track: Vec<String>,
     /// Outputs that follow a set-point by the reference feedforward of the unaugmented loop,
-    /// u = K x + N̄ r with N̄ = [C_t (I − A − BK)⁻¹ B + D_t]⁻¹ (as many outputs as inputs):
+    /// u = K x + N̄ r with N̄ = [(C_t + D_t K)(I − A − BK)⁻¹ B + D_t]⁻¹ (as many outputs as inputs):
     /// feedforward.csv and summary.json's N_bar. Needs C in the plant file.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub feedforward: Vec<String>,

@@ -60,6 +60,48 @@ pub fn plant_from_arrays(
     with_limits(plant::validate(spec, ARRAY_ORIGIN)?, limits)
 }
 
+/// The augmented plant of integral action (`ngdctl::tracking::augment`) on the rows
+/// `outputs` (0-based) of C of the plant (A, B, W, C, D, V) sampled at `ts`: the plant file's
+/// validation of every matrix, then the Rosenbrock check at z = 1.
+#[allow(clippy::too_many_arguments)]
+pub fn augment(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    w: &Noise,
+    c: &DMatrix<f64>,
+    d: Option<&DMatrix<f64>>,
+    v: &Noise,
+    ts: f64,
+    outputs: &[usize],
+) -> Result<Plant> {
+    let cov = |x: &Noise| match x {
+        Noise::Matrix(m) => MatrixOrScalar::Matrix(rows(m)),
+        Noise::Scalar(s) => MatrixOrScalar::Scalar(*s),
+    };
+    let spec = PlantSpec {
+        name: Some("python".into()),
+        sample_time: Some(ts),
+        a: Some(rows(a)),
+        b: Some(rows(b)),
+        w: Some(cov(w)),
+        c: Some(rows(c)),
+        d: d.map(rows),
+        v: Some(cov(v)),
+        ..Default::default()
+    };
+    let plant = plant::validate(spec, ARRAY_ORIGIN)?;
+    if let Some(i) = outputs
+        .iter()
+        .find(|&&i| i >= plant.measurement.as_ref().map_or(0, |y| y.p()))
+    {
+        return Err(Error::Usage(format!(
+            "outputs: no row {i} of C (C has {} rows; indices are 0-based)",
+            c.nrows()
+        )));
+    }
+    ngdctl::tracking::augment(&plant, outputs)
+}
+
 /// Input and state limits and initial states given to a call; `None` keeps the plant's.
 #[derive(Debug, Clone, Default)]
 pub struct LimitArgs {

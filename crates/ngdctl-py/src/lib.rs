@@ -1071,6 +1071,61 @@ fn dare<'py>(
     Ok((array2(py, &sol.p), complex1(py, &sol.poles), array2(py, &-sol.k)))
 }
 
+/// The augmented plant for set-point tracking with integral action (``ngdctl --track``).
+///
+/// ξ[k+1] = ξ[k] + Ts (r[k] − y_t[k]) on the tracked outputs y_t = C_t x + D_t u (MATLAB
+/// ``lqi``'s forward Euler); z = [x; ξ]. Design on (A_z, B_z, W_z) with ``design`` or
+/// ``lqr`` (Q_z = blkdiag(Q, Qi)); u = K_z z = K_x x + K_i ξ with K_x = K_z[:, :n],
+/// K_i = K_z[:, n:] (ngdctl's sign). python-control's ``dlqr(A, B, Q_pc, R,
+/// integral_action=C_t)`` integrates z_pc = −ξ/Ts: Q_pc's integrator block is Ts² Qi and its
+/// gain is [−K_x, Ts K_i].
+///
+/// Parameters
+/// ----------
+/// A, B, W : array_like
+///     The plant x[k+1] = A x + B u + w, w ~ N(0, W) (W: a matrix or a scalar s for s I).
+/// C, V : array_like
+///     Measured outputs y = C x + D u + v, v ~ N(0, V) (V: a matrix or a scalar).
+/// Ts : float
+///     Sample time in seconds (the integrator's step).
+/// D : array_like, optional
+///     Feedthrough (default zero).
+/// outputs : sequence of int, optional
+///     The tracked rows of C, 0-based (default: all).
+///
+/// Returns
+/// -------
+/// A_z, B_z, W_z : ndarray
+///     [[A, 0], [−Ts C_t, I]], [[B], [−Ts D_t]], blkdiag(W, Ts² V_tt).
+///
+/// Raises
+/// ------
+/// NotStabilizableError
+///     A tracked output has a transmission zero at z = 1 (e.g. more outputs than inputs).
+/// PlantError, UsageError
+///     A bad matrix, an output index out of range.
+#[pyfunction]
+#[pyo3(signature = (A, B, W, C, V, Ts, *, D=None, outputs=None))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn augment<'py>(
+    py: Python<'py>,
+    A: Bound<'py, PyAny>,
+    B: Bound<'py, PyAny>,
+    W: Bound<'py, PyAny>,
+    C: Bound<'py, PyAny>,
+    V: Bound<'py, PyAny>,
+    Ts: f64,
+    D: Option<Bound<'py, PyAny>>,
+    outputs: Option<Vec<usize>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let (a, b, c) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?);
+    let (w, v) = (noise(&W)?, noise(&V)?);
+    let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
+    let outputs = outputs.unwrap_or_else(|| (0..c.nrows()).collect());
+    let p = errors::run(py, move || core::augment(&a, &b, &w, &c, d.as_ref(), &v, Ts, &outputs))?;
+    Ok((array2(py, &p.a), array2(py, &p.b), array2(py, &p.w)))
+}
+
 /// Read and validate a plant file (``ngdctl plant check``'s rules).
 ///
 /// Parameters
@@ -1146,6 +1201,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dlqr, m)?)?;
     m.add_function(wrap_pyfunction!(dare, m)?)?;
     m.add_function(wrap_pyfunction!(load_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(augment, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
     m.add_class::<Plant>()?;
