@@ -1086,7 +1086,7 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             ("", "empty weight spec"),
             ("   ", "empty weight spec"),
-            ("S=1", "unknown key \"S\" at column 1 (expected Q, R or N)"),
+            ("S=1", "unknown key \"S\" at column 1 (expected Q, R, N or Qi)"),
             ("Q=I,QQ=1", "unknown key \"QQ\" at column 5"),
             ("=1", "unknown key \"\" at column 1"),
             ("Q=I,Q=2I", "Q: given twice (columns 1 and 5)"),

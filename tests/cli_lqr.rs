@@ -545,7 +545,7 @@ fn bad_specs_and_options_fail_cleanly_without_output() {
         (
             &["lqr", "--lqr", "S=1"],
             2,
-            "--lqr \"S=1\": unknown key \"S\" at column 1 (expected Q, R or N)",
+            "--lqr \"S=1\": unknown key \"S\" at column 1 (expected Q, R, N or Qi)",
         ),
         (&["lqr", "--lqr", "Q=I,Q=2I"], 2, "Q: given twice (columns 1 and 5)"),
         (&["lqr", "--lqr", "Q="], 2, "Q: empty value at column 3"),

@@ -95,17 +95,23 @@ fn integral_lqr_matches_python_control_and_scipy() {
     assert_eq!(python_control, 2, "the bundled plant and the random plant without D");
 }
 
+/// The plant with the case's feedforward outputs, and its plain LQR gain for (Q, R).
+fn feedforward_lqr(p: &Plant, c: &Value) -> (Plant, DMatrix<f64>) {
+    let f = tracking::with_feedforward(p, &rows(c, "feedforward_rows")).unwrap();
+    let w = LqrWeights::new(mat(&c["Q"]), mat(&c["R"]));
+    let k = riccati::dlqr(&f, &w, Method::Doubling, &Default::default())
+        .unwrap()
+        .solution
+        .k;
+    (f, k)
+}
+
 #[test]
 fn feedforward_matches_numpy() {
     for c in cases() {
         let name = c["name"].as_str().unwrap();
         let p = plant_of(&c);
-        let f = tracking::with_feedforward(&p, &rows(&c, "feedforward_rows")).unwrap();
-        let w = LqrWeights::new(mat(&c["Q"]), mat(&c["R"]));
-        let k = riccati::dlqr(&f, &w, Method::Doubling, &Default::default())
-            .unwrap()
-            .solution
-            .k;
+        let (f, k) = feedforward_lqr(&p, &c);
         assert_close(name, "K (plain LQR) vs python-control", &k, &c["K_lqr"]);
         let g = tracking::reference_gains(&f, &k).unwrap().unwrap();
         assert_close(name, "N_bar vs NumPy", g.n_bar.as_ref().unwrap(), &c["N_bar"]);
@@ -152,12 +158,7 @@ fn closed_loops_reach_the_reference_with_zero_steady_state_error() {
         let p = plant_of(&c);
         let aug = tracking::augment(&p, &rows(&c, "rows")).unwrap();
         assert_reaches(&format!("{name} integral LQR"), &aug, &augmented_lqr(&c, &aug), 20_000);
-        let f = tracking::with_feedforward(&p, &rows(&c, "feedforward_rows")).unwrap();
-        let w = LqrWeights::new(mat(&c["Q"]), mat(&c["R"]));
-        let k = riccati::dlqr(&f, &w, Method::Doubling, &Default::default())
-            .unwrap()
-            .solution
-            .k;
+        let (f, k) = feedforward_lqr(&p, &c);
         assert_reaches(&format!("{name} feedforward"), &f, &k, 20_000);
     }
 }

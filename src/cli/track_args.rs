@@ -30,22 +30,24 @@ impl TrackArgs {
     /// `--feedforward`, or as it is. A name error names the option (exit code 2); a plant
     /// without C is exit code 3, a transmission zero at z = 1 exit code 4 (`--track`) or 3.
     pub fn apply(&self, plant: Plant) -> Result<Plant> {
-        let named = |option: &str, given: &[String]| {
-            tracking::resolve(&plant, given).map_err(|e| match e {
-                Error::Usage(m) => Error::Usage(format!("{option} {}: {m}", given.join(","))),
-                e => e,
-            })
-        };
         if !self.track.is_empty() {
-            return tracking::augment(&plant, &named("--track", &self.track)?);
+            let outputs = tracking::resolve(&plant, &self.track).map_err(named("--track", &self.track))?;
+            return tracking::augment(&plant, &outputs);
         }
         if !self.feedforward.is_empty() {
-            let outputs = named("--feedforward", &self.feedforward)?;
-            return tracking::with_feedforward(&plant, &outputs).map_err(|e| match e {
-                Error::Usage(m) => Error::Usage(format!("--feedforward {}: {m}", self.feedforward.join(","))),
-                e => e,
-            });
+            let given = &self.feedforward;
+            let outputs = tracking::resolve(&plant, given).map_err(named("--feedforward", given))?;
+            return tracking::with_feedforward(&plant, &outputs).map_err(named("--feedforward", given));
         }
         Ok(plant)
+    }
+}
+
+/// A usage error of the library names the option and its value (`--track gamma: …`); other
+/// errors (a plant without C, a zero at z = 1) are the plant's and stay as they are.
+fn named<'a>(option: &'a str, given: &'a [String]) -> impl Fn(Error) -> Error + 'a {
+    move |e| match e {
+        Error::Usage(m) => Error::Usage(format!("{option} {}: {m}", given.join(","))),
+        e => e,
     }
 }
