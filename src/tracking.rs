@@ -336,7 +336,7 @@ pub fn feedforward(
     let dc = (&t.c_t + &t.d_t * k) * x + &t.d_t;
     let sv = linalg::singular_values(&dc)?;
     let smallest = sv.last().copied().unwrap_or(0.0);
-    if sv.len() != dc.nrows() || smallest <= 1e-12 * sv[0] || !(smallest > 0.0) {
+    if sv.len() != dc.nrows() || smallest <= 1e-12 * sv[0] || smallest.is_nan() || smallest <= 0.0 {
         return Err(Error::plant(
             origin,
             "C",
