@@ -1222,6 +1222,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "dlqr",
         "dare",
         "load_plant",
+        "augment",
         "Design",
         "Plant",
         "SweepPoint",
