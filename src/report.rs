@@ -971,7 +971,7 @@ pub struct ControllerSummary<'a> {
     pub controller: &'a ControllerReport<'a>,
 }
 
-/// The set-point tracking of a controller folder (docs/theory.md (g)): integral action on the
+/// The set-point tracking of a controller folder (docs/theory.md (h)): integral action on the
 /// augmented plant (`gain` is K_z = [K_x, K_i] on z = [x; ξ]) or the feedforward N̄ of
 /// u = K x + N̄ r on the plant itself.
 #[derive(Debug, Clone, Serialize)]

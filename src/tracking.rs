@@ -1,5 +1,5 @@
 //! Set-point tracking: integral action on the tracking error (the augmented plant) and the
-//! reference feedforward N̄ of a state-feedback loop (docs/theory.md (g)).
+//! reference feedforward N̄ of a state-feedback loop (docs/theory.md (h)).
 //!
 //! The tracked outputs are rows of the measured outputs y = C x + D u ([`Measurement`]):
 //! y_t = C_t x + D_t u, p_t of them. Integral action, MATLAB `lqi`'s forward-Euler form:
