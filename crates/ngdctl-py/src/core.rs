@@ -496,3 +496,48 @@ pub fn dare(
         poles: sol.eigenvalues,
     })
 }
+
+/// `margins::analyse` of u = K x (ngdctl's sign) with inputs named u1, u2, …, after the
+/// shapes are checked: K must be m×n.
+pub fn margins(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>, ts: f64) -> Result<ngdctl::margins::Margins> {
+    let (n, m) = (a.nrows(), b.ncols());
+    if k.shape() != (m, n) {
+        return Err(Error::Usage(format!(
+            "margins: K must be {m}x{n} (inputs x states), got {}x{}",
+            k.nrows(),
+            k.ncols()
+        )));
+    }
+    let inputs: Vec<String> = (1..=m).map(|i| format!("u{i}")).collect();
+    ngdctl::margins::analyse(a, b, k, ts, &inputs)
+}
+
+/// python-control's `dlqe(A, G, C, QN, RN)`: the steady-state Kalman filter for the process
+/// noise G·w (w ~ N(0, QN)) and the measurement noise (RN), by `kalman::dlqe` on
+/// W = G QN Gᵀ (detectability checked).
+pub fn dlqe(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    qn: &DMatrix<f64>,
+    rn: &DMatrix<f64>,
+) -> Result<ngdctl::kalman::Kalman> {
+    let n = a.nrows();
+    let shape = |name: &str, m: &DMatrix<f64>, rows: usize, cols: usize| match m.shape() == (rows, cols) {
+        true => Ok(()),
+        false => Err(Error::Usage(format!(
+            "dlqe: {name} must be {rows}x{cols}, got {}x{}",
+            m.nrows(),
+            m.ncols()
+        ))),
+    };
+    shape("A", a, n, n)?;
+    shape("G", g, n, g.ncols())?;
+    shape("C", c, c.nrows(), n)?;
+    shape("QN", qn, g.ncols(), g.ncols())?;
+    shape("RN", rn, c.nrows(), c.nrows())?;
+    check_symmetric("dlqe", "QN", qn)?;
+    check_symmetric("dlqe", "RN", rn)?;
+    let w = g * qn * g.transpose();
+    ngdctl::kalman::dlqe(a, &((&w + w.transpose()) * 0.5), c, rn, "dlqe")
+}

@@ -1126,6 +1126,123 @@ fn augment<'py>(
     Ok((array2(py, &p.a), array2(py, &p.b), array2(py, &p.w)))
 }
 
+/// Stability margins of the state-feedback loop broken at the plant input.
+///
+/// The loop transfer is L(z) = -K (zI - A)^-1 B in ngdctl's sign u = K x (python-control's
+/// and MATLAB's negative-feedback convention: the return difference is I + L), the same
+/// numbers as ``ngdctl design``'s ``margins`` in summary.json: the balanced disk margin per
+/// input loop (python-control's ``disk_margins(L, omega, skew=0)``) and, for m > 1, for all
+/// inputs at once; gain margins below and above 1, phase margin and delay margin (samples)
+/// per loop (``stability_margins``); the complex stability radius of A + BK. Each searched
+/// value comes with its guaranteed bound (``alpha_lower_bound``, ``lower_bound``).
+///
+/// Call as ``margins(A, B, K)`` or ``margins(sys, K)``.
+///
+/// Parameters
+/// ----------
+/// A, B : array_like
+///     The plant (or a discrete-time StateSpace in place of both; its dt is the sample time).
+/// K : array_like, shape (m, n)
+///     The gain.
+/// Ts : float, optional
+///     Sample time in seconds for the frequencies (rad/s); default the system's dt, else 1.
+/// sign : {"ngdctl", "control"}, optional
+///     ``"ngdctl"`` (default): u = K x, as ``Design.K``; ``"control"``: u = -K x, as
+///     python-control's ``dlqr`` returns.
+///
+/// Returns
+/// -------
+/// dict
+///     The document of docs/outputs.md (``margins``): ``status``, ``closed_loop_stable``,
+///     ``spectral_radius``, ``loops`` (one dict per input), ``simultaneous`` and
+///     ``stability_radius``. For an unstable closed loop only the first three.
+///
+/// Raises
+/// ------
+/// UsageError
+///     K of the wrong shape, an unknown sign, non-finite data.
+#[pyfunction]
+#[pyo3(
+    signature = (*args, K=None, Ts=None, sign="ngdctl"),
+    text_signature = "(A, B, K, *, Ts=None, sign='ngdctl')"
+)]
+#[allow(non_snake_case)]
+fn margins<'py>(
+    py: Python<'py>,
+    args: &Bound<'py, PyTuple>,
+    K: Option<Bound<'py, PyAny>>,
+    Ts: Option<f64>,
+    sign: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (sys, v) = unpack("margins", args, &["K"], vec![K])?;
+    let k = matrix("K", required("margins", "K", &v[0])?)?;
+    let k = match sign_factor(sign)? {
+        Sign::Control => -k,
+        Sign::Ngdctl => k,
+    };
+    let ts = Ts.or(sys.sample_time).unwrap_or(1.0);
+    let m = errors::run(py, move || core::margins(&sys.a, &sys.b, &k, ts))?;
+    json(
+        py,
+        &serde_json::to_value(&m).map_err(|e| errors::argument(py, e.to_string()))?,
+    )
+}
+
+/// The steady-state Kalman filter, as python-control's ``dlqe``.
+///
+/// For x[k+1] = A x[k] + B u[k] + G w[k], y[k] = C x[k] + v[k], w ~ N(0, QN), v ~ N(0, RN):
+/// the predictor gain L of x̂[k+1|k] = A x̂[k|k-1] + B u[k] + L (y[k] - C x̂[k|k-1]),
+/// L = A P C^T (C P C^T + RN)^-1, with P the stabilizing solution of the filter DARE (the
+/// project's own DARE on the dual, detectability checked first), and the estimator poles
+/// eig(A - L C). The current-estimator gain M = P C^T (C P C^T + RN)^-1 (MATLAB's
+/// ``kalman``) is ``ngdctl kalman``'s ``M``: L = A M.
+///
+/// Parameters
+/// ----------
+/// A : array_like, shape (n, n)
+/// G : array_like, shape (n, q)
+///     Process-noise input matrix.
+/// C : array_like, shape (p, n)
+/// QN : array_like, shape (q, q)
+///     Process-noise covariance, symmetric positive semidefinite.
+/// RN : array_like, shape (p, p)
+///     Measurement-noise covariance, symmetric positive definite.
+///
+/// Returns
+/// -------
+/// L : ndarray, shape (n, p)
+/// P : ndarray, shape (n, n)
+///     Prior error covariance (python-control's P).
+/// E : ndarray, shape (n,), complex
+///     Estimator poles eig(A - L C), by descending modulus.
+///
+/// Raises
+/// ------
+/// UsageError
+///     Shapes, asymmetric QN or RN.
+/// NotStabilizableError
+///     (A, C) is not detectable (the mode is named).
+#[pyfunction]
+#[pyo3(signature = (A, G, C, QN, RN))]
+#[allow(non_snake_case)]
+fn dlqe<'py>(
+    py: Python<'py>,
+    A: Bound<'py, PyAny>,
+    G: Bound<'py, PyAny>,
+    C: Bound<'py, PyAny>,
+    QN: Bound<'py, PyAny>,
+    RN: Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let (a, g, c) = (promoted("A", &A)?, promoted("G", &G)?, promoted("C", &C)?);
+    let (qn, rn) = (promoted("QN", &QN)?, promoted("RN", &RN)?);
+    let f = errors::run(py, move || core::dlqe(&a, &g, &c, &qn, &rn))?;
+    Ok((
+        array2(py, &f.predictor_gain),
+        array2(py, &f.prior_covariance),
+        complex1(py, &f.poles),
+    ))
+}
+
 /// Read and validate a plant file (``ngdctl plant check``'s rules).
 ///
 /// Parameters
@@ -1202,6 +1319,8 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dare, m)?)?;
     m.add_function(wrap_pyfunction!(load_plant, m)?)?;
     m.add_function(wrap_pyfunction!(augment, m)?)?;
+    m.add_function(wrap_pyfunction!(margins, m)?)?;
+    m.add_function(wrap_pyfunction!(dlqe, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
     m.add_class::<Plant>()?;
@@ -1223,6 +1342,8 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "dare",
         "load_plant",
         "augment",
+        "margins",
+        "dlqe",
         "Design",
         "Plant",
         "SweepPoint",
