@@ -82,7 +82,7 @@ const VARIANTS: [Variant; 6] = [
 /// (seconds, status, iterations, certified)
 fn run(p: &Plant, form: Formulation, reg: f64, v: Variant) -> (f64, String, u32, bool) {
     let t0 = Instant::now();
-    let data = sdp::build(&p.a, &p.b, &p.w, ALPHA, LAMBDA, None, form, None);
+    let data = sdp::build(&p.a, &p.b, &p.w, ALPHA, LAMBDA, None, form, None, None);
     let settings = DefaultSettings {
         max_threads: v.threads,
         direct_solve_method: v.method.to_string(),

@@ -76,6 +76,10 @@ pub struct Plant {
     pub lqr: Vec<NamedWeights>,
     /// The file's uncertain parameters (`[[uncertain]]`), None when it declares none.
     pub uncertainty: Option<crate::uncertainty::Uncertainty>,
+    /// The corners of the uncertainty box (indices into `Uncertainty::corners`) every NGD
+    /// design of this plant must also contract at (`design --robust`, docs/theory.md (g));
+    /// empty (the default): a design for the nominal (A, B) only.
+    pub robust: Vec<usize>,
     /// The measured outputs y = C x + D u + v (`C`, `D`, `V`, `outputs`, `output_units`);
     /// `None` when the file gives no C (full-state feedback only).
     pub measurement: Option<Measurement>,
@@ -120,6 +124,34 @@ pub struct NamedWeights {
 }
 
 impl Plant {
+    /// The plant with every corner of its uncertainty box to be designed against
+    /// (`design --robust`); a usage error when the file declares no `[[uncertain]]`.
+    pub fn robust(&self) -> crate::error::Result<Plant> {
+        let Some(unc) = &self.uncertainty else {
+            return Err(crate::error::Error::Usage(format!(
+                "--robust: {} declares no [[uncertain]] parameters, so there is no set to be robust over (docs/plant-format.md, \"Uncertain parameters\")",
+                self.origin
+            )));
+        };
+        Ok(Plant {
+            robust: (0..unc.corners().len()).collect(),
+            ..self.clone()
+        })
+    }
+
+    /// The corners a design must contract at ([`Plant::robust`]), with their plants; empty
+    /// for a nominal design.
+    pub fn robust_corners(&self) -> Vec<crate::uncertainty::Corner> {
+        match &self.uncertainty {
+            Some(unc) if !self.robust.is_empty() => unc
+                .corner_plants(&self.a, &self.b)
+                .into_iter()
+                .filter(|c| self.robust.contains(&c.index))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// Number of states n.
     pub fn n(&self) -> usize {
         self.a.nrows()
@@ -689,6 +721,7 @@ pub fn validate(spec: PlantSpec, origin: &str) -> Result<Plant> {
     let uncertainty = crate::uncertainty::validate(spec.uncertain, n, m, discretisation.is_none(), origin)?;
     Ok(Plant {
         uncertainty,
+        robust: Vec::new(),
         measurement,
         uncontrollable,
         name,

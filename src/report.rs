@@ -566,6 +566,7 @@ pub fn min_lambda_meaning(plant: &Plant, m: &MinLambda) -> String {
             match m.kind {
                 MinLambdaKind::Limited => "Clarabel's relaxation of the limits found no γ ≤ 1 there, to its accuracy",
                 MinLambdaKind::Numerical => "no solve certified there, though Theorem 1 is feasible for every λ above the infimum, docs/theory.md (d)",
+                MinLambdaKind::Robust => "Clarabel found no certified point with every corner's vertex LMI there, to its accuracy",
             }
         ),
     };
@@ -581,6 +582,9 @@ pub fn min_lambda_meaning(plant: &Plant, m: &MinLambda) -> String {
             } else {
                 binding_with_peaks(plant, m)
             }
+        ),
+        MinLambdaKind::Robust => format!(
+            "smallest λ robustly certified over the uncertainty box: {l} ({bracket}; every corner's vertex LMI holds at it, so ρ(A(δ)+B(δ)K) ≤ √λ on the whole box, docs/theory.md (g))"
         ),
         MinLambdaKind::Numerical => {
             // No gain moves an uncontrollable mode: the infimum is the largest |z|² of them.
@@ -885,6 +889,44 @@ pub struct NgdReport<'a> {
     /// For `cost` and `effort`: what the objective achieved on the written numbers.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub achieved: Option<&'a crate::ngd::Achieved>,
+    /// `design --robust` only: the robust design against the nominal one (docs/theory.md (g)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustDesignReport>,
+}
+
+/// How a robust design was solved: the vertex LMIs have rows in Clarabel's program only.
+pub const ROBUST_SOLVER_NOTE: &str = "Theorem 1 with the vertex LMIs at every corner, solved by Clarabel's steps only (ngd-ipm has no rows for the vertex LMIs; with --solver ipm its step is skipped); each corner's LMI re-checked for the written Y and F (certificate.vertices)";
+
+/// `design --robust`: the robust gain and the nominal design of the same command (same α,
+/// objective, solver and λ: the robust design's), each analysed over the box.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustDesignReport {
+    /// How the robust design was solved ([`ROBUST_SOLVER_NOTE`]).
+    pub method: &'static str,
+    /// The uncertain parameters' names, in the order of every δ.
+    pub parameters: Vec<String>,
+    /// δ of every corner, by corner index (bit i set: parameter i at its upper end).
+    pub corners: Vec<Vec<f64>>,
+    /// The robust design: its gain over the box.
+    pub robust_design: RobustGainReport,
+    /// The nominal design (no vertex LMIs) at the same α and λ: its gain over the box.
+    pub nominal_design: RobustGainReport,
+}
+
+/// One gain of [`RobustDesignReport`].
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustGainReport {
+    /// λ the design was made at.
+    pub lambda: f64,
+    /// K (m×n, rows per input), u = K x.
+    pub gain: Vec<Vec<f64>>,
+    /// What it does over the box: `certified_lambda` (smallest λ of a certified common
+    /// quadratic Lyapunov function of the corner loops, null when none below 1),
+    /// `worst_corner_rho`, `worst_rho_corner`, `peak_u_nominal`, `peak_u_worst_corner`,
+    /// `worst_peak_corner` (peaks from the first x0, input units).
+    pub over_set: crate::robust::OverSet,
+    /// Margins at the nominal plant (as the folder's `margins`).
+    pub margins: crate::margins::Margins,
 }
 
 /// `objective_meaning` of a design that answers Theorem 1 alone.
@@ -917,6 +959,7 @@ impl<'a> NgdReport<'a> {
                 None => FEASIBLE_MEANING,
             },
             achieved: d.achieved.as_ref(),
+            robust: None,
         }
     }
 }

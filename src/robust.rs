@@ -177,6 +177,55 @@ pub fn smallest_common_lambda(corners: &[DMatrix<f64>]) -> Result<Option<CommonL
     Ok(Some(best))
 }
 
+/// What a gain does over a plant's uncertainty box (docs/theory.md (g)): the smallest λ at
+/// which a common quadratic Lyapunov function of the corner loops is certified
+/// ([`smallest_common_lambda`]), the corners' spectral radii, and the peak |u| of the
+/// noise-free response from the first x0 at the nominal plant and at every corner.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OverSet {
+    /// The smallest λ certified on the whole box (ρ(A(δ)+B(δ)K) ≤ √λ for every δ); None
+    /// when no common certificate is found below 1.
+    pub certified_lambda: Option<f64>,
+    /// max over the corners of ρ(A_v + B_vK).
+    pub worst_corner_rho: f64,
+    /// The corner with [`OverSet::worst_corner_rho`] (its index, bit i: parameter i at hi).
+    pub worst_rho_corner: usize,
+    /// max_k ‖u[k]‖_∞ from x0 at the nominal plant over the horizon.
+    pub peak_u_nominal: f64,
+    /// The largest such peak over the corners.
+    pub peak_u_worst_corner: f64,
+    /// The corner with [`OverSet::peak_u_worst_corner`].
+    pub worst_peak_corner: usize,
+}
+
+/// [`OverSet`] of the gain `k` (u = K x) over the plant's box, responses over `steps` steps.
+pub fn over_set(plant: &crate::plant::Plant, unc: &Uncertainty, k: &DMatrix<f64>, steps: usize) -> Result<OverSet> {
+    let x0 = &plant.x0[0];
+    let corners = unc.corner_plants(&plant.a, &plant.b);
+    let loops: Vec<DMatrix<f64>> = corners.iter().map(|c| &c.a + &c.b * k).collect();
+    let certified_lambda = smallest_common_lambda(&loops)?.map(|c| c.lambda);
+    let peak = |a: &DMatrix<f64>, b: &DMatrix<f64>| sim::simulate(a, b, k, x0, steps, 1.0).inputs.amax();
+    let (mut worst_rho, mut worst_rho_corner, mut worst_peak, mut worst_peak_corner) = (0.0, 0, 0.0, 0);
+    for (c, l) in corners.iter().zip(&loops) {
+        let rho = linalg::spectral_radius(l)?;
+        if rho > worst_rho {
+            (worst_rho, worst_rho_corner) = (rho, c.index);
+        }
+        let p = peak(&c.a, &c.b);
+        if p > worst_peak || p.is_nan() {
+            (worst_peak, worst_peak_corner) = (p, c.index);
+        }
+    }
+    Ok(OverSet {
+        certified_lambda,
+        worst_corner_rho: worst_rho,
+        worst_rho_corner,
+        peak_u_nominal: peak(&plant.a, &plant.b),
+        peak_u_worst_corner: worst_peak,
+        worst_peak_corner,
+    })
+}
+
 /// One sampled plant and what the gain does there.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Sample {

@@ -69,6 +69,29 @@ impl Uncertainty {
             .collect()
     }
 
+    /// (δ, A(δ), B(δ)) at each of the 2^k corners of the box, in [`Uncertainty::corners`]'s
+    /// order, around the nominal (a, b).
+    pub fn corner_plants(&self, a: &DMatrix<f64>, b: &DMatrix<f64>) -> Vec<Corner> {
+        self.corners()
+            .into_iter()
+            .enumerate()
+            .map(|(index, delta)| {
+                let (a, b) = self.plant_at(a, b, &delta);
+                Corner { index, delta, a, b }
+            })
+            .collect()
+    }
+
+    /// A corner's δ in words: "name = value, …" (the parameters' file order).
+    pub fn describe(&self, delta: &[f64]) -> String {
+        self.parameters
+            .iter()
+            .zip(delta)
+            .map(|(p, d)| format!("{} = {d}", p.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// δ for uniform u ∈ [0, 1)^k: lo + u (hi − lo) per parameter.
     pub fn at_unit(&self, u: &[f64]) -> Vec<f64> {
         self.parameters
@@ -77,6 +100,19 @@ impl Uncertainty {
             .map(|(p, u)| p.lo + u * (p.hi - p.lo))
             .collect()
     }
+}
+
+/// One corner of the box with its plant: δ (every parameter at lo or hi), A(δ), B(δ).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Corner {
+    /// Its index j in [`Uncertainty::corners`] (bit i set: parameter i at hi).
+    pub index: usize,
+    /// δ.
+    pub delta: Vec<f64>,
+    /// A(δ).
+    pub a: DMatrix<f64>,
+    /// B(δ).
+    pub b: DMatrix<f64>,
 }
 
 /// The `[[uncertain]]` tables of a parsed file (empty when absent).

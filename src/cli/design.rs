@@ -46,6 +46,14 @@ pub struct DesignArgs {
     pub cost: Option<String>,
     #[command(flatten)]
     pub limits: super::limit_args::LimitArgs,
+    /// Robust design over the plant file's [[uncertain]] box: Theorem 1 at the nominal plant
+    /// plus [[λY, A_vY + B_vF], [·, Y]] ⪰ 0 at every corner v with the same Y and F, so the
+    /// gain is certified to contract at √λ (and keep the limits) over the whole box
+    /// (docs/theory.md (g)). Solved by Clarabel (ngd-ipm has no rows for it); the report
+    /// compares it with the nominal design at the same λ. A plant without [[uncertain]] is a
+    /// usage error.
+    #[arg(long)]
+    pub robust: bool,
 }
 
 /// `--lambda`: a value or `min`.
@@ -118,6 +126,10 @@ impl DesignRun {
             )));
         }
         let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let plant = match args.robust {
+            true => plant.robust()?,
+            false => plant,
+        };
         let target = match (args.lambda, fastest) {
             (Some(Lambda::Min), _) => Target::MinLambda { alpha: params.alpha },
             (_, true) if plant.limits.is_active() => Target::MinLambda { alpha: params.alpha },
@@ -167,6 +179,10 @@ pub fn run(args: DesignArgs) -> Result<()> {
             (m.design.clone(), Some(m))
         }
     };
+    let robust = match plant.robust.is_empty() {
+        true => None,
+        false => Some(robust_report(&plant, &d, &opts, output.steps)?),
+    };
     let mut result = results::controller_result(&plant, &d);
     let report = bisection.as_ref().map(|m| MinLambdaReport::new(&plant, m));
     if let ControllerReport::Ngd(r) = &mut result.summary {
@@ -174,9 +190,14 @@ pub fn run(args: DesignArgs) -> Result<()> {
         if fastest {
             r.objective = "fastest";
         }
+        r.robust = robust.clone();
     }
     let tr = crate::sim::from_x0(&plant, &d.k, output.steps);
-    let label = results::folder_name(d.params, results::objective_name(&d));
+    let mut label = results::folder_name(d.params, results::objective_name(&d));
+    if robust.is_some() {
+        label += "-robust";
+        result.label.clone_from(&label);
+    }
     let (dir, summary) = outputs::write(&result, &tr, &output, &label)?;
     outputs::print(&output, &summary, || {
         let mut s = results::text(&plant, &d, &result.margins, &dir);
@@ -194,6 +215,9 @@ pub fn run(args: DesignArgs) -> Result<()> {
             s += &r.meaning;
             s.push('\n');
         }
+        if let Some(r) = &robust {
+            s += &robust_text(&plant, &d, r);
+        }
         if opts.formulation == ngd::Formulation::Full && plant.n() >= results::REDUCED_HINT_N {
             // Measured in docs/benchmarks.md: Clarabel 4–5× at n = 16–32; ngd-ipm 1.45× at
             // n = 32 and 2.5× at n = 64. The same admissible gains either way.
@@ -206,4 +230,89 @@ pub fn run(args: DesignArgs) -> Result<()> {
         s
     })?;
     Ok(())
+}
+
+/// The robust design against the nominal design at the same α, λ and objective (docs/theory.md
+/// (g)): each gain over the box and its margins at the nominal plant.
+fn robust_report(
+    plant: &Plant,
+    d: &ngd::NgdDesign,
+    opts: &ngd::DesignOptions,
+    steps: usize,
+) -> Result<crate::report::RobustDesignReport> {
+    let unc = plant.uncertainty.clone().unwrap_or_default();
+    let nominal_plant = Plant {
+        robust: Vec::new(),
+        ..plant.clone()
+    };
+    let nominal = ngd::design(&nominal_plant, d.params, opts)?;
+    let gain = |k: &nalgebra::DMatrix<f64>| -> Result<crate::report::RobustGainReport> {
+        Ok(crate::report::RobustGainReport {
+            lambda: d.params.lambda,
+            gain: k.row_iter().map(|r| r.iter().copied().collect()).collect(),
+            over_set: crate::robust::over_set(plant, &unc, k, steps)?,
+            margins: outputs::margins(plant, k),
+        })
+    };
+    Ok(crate::report::RobustDesignReport {
+        method: crate::report::ROBUST_SOLVER_NOTE,
+        parameters: unc.parameters.iter().map(|p| p.name.clone()).collect(),
+        corners: unc.corners(),
+        robust_design: gain(&d.k)?,
+        nominal_design: gain(&nominal.k)?,
+    })
+}
+
+/// The text lines of [`robust_report`].
+fn robust_text(plant: &Plant, d: &ngd::NgdDesign, r: &crate::report::RobustDesignReport) -> String {
+    use crate::format::sig;
+    let unc = plant.uncertainty.clone().unwrap_or_default();
+    let mut s = match &d.certificate.vertices {
+        Some(v) => format!(
+            "robust: vertex LMIs at all {} corners PASSED (smallest margin above the rounding bound {} at corner {}: {})\n",
+            v.corners.len(),
+            sig(v.worst_margin),
+            v.worst_corner,
+            unc.describe(&r.corners[v.worst_corner])
+        ),
+        None => String::new(),
+    };
+    s += &format!("  {}\n", r.method);
+    s += "  over the box            robust design   nominal design (same alpha, lambda)\n";
+    let (a, b) = (&r.robust_design, &r.nominal_design);
+    let lam = |g: &crate::report::RobustGainReport| g.over_set.certified_lambda.map_or("none".into(), sig);
+    let disk = |g: &crate::report::RobustGainReport| {
+        g.margins
+            .loops
+            .iter()
+            .map(|l| sig(l.disk.alpha))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rows = [
+        ("certified lambda", lam(a), lam(b)),
+        (
+            "worst corner rho",
+            sig(a.over_set.worst_corner_rho),
+            sig(b.over_set.worst_corner_rho),
+        ),
+        (
+            "peak |u| nominal",
+            sig(a.over_set.peak_u_nominal),
+            sig(b.over_set.peak_u_nominal),
+        ),
+        (
+            "peak |u| worst corner",
+            sig(a.over_set.peak_u_worst_corner),
+            sig(b.over_set.peak_u_worst_corner),
+        ),
+        ("disk margin alpha", disk(a), disk(b)),
+    ];
+    for (name, x, y) in rows {
+        s += &format!("  {name:<22}  {x:<14}  {y}\n");
+    }
+    s += "  nominal gain K (u = K x):\n";
+    let k = nalgebra::DMatrix::from_fn(b.gain.len(), plant.n(), |i, j| b.gain[i][j]);
+    s += &outputs::matrix_table(&plant.inputs, &plant.states, &k);
+    s
 }

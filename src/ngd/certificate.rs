@@ -248,6 +248,94 @@ pub struct Certificate {
     /// is active.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub limits: Option<LimitCertificate>,
+    /// The robust part (docs/theory.md (g)): the vertex LMIs at every corner of the
+    /// uncertainty box; None (and absent from the JSON) for a nominal design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<VertexCertificate>,
+}
+
+/// The vertex LMIs of a robust design, judged for the written Y and F: at every corner v,
+/// [[λY, G_v], [G_vᵀ, Y]] ⪰ 0 with G_v = A_vY + B_vF, proven by its scaled minimum eigenvalue
+/// at or above its rounding bound ([`scaled_psd`]). All of them together prove
+/// ρ(A(δ) + B(δ)K) ≤ √λ on the whole box (docs/theory.md (g)).
+#[derive(Debug, Clone, Serialize)]
+pub struct VertexCertificate {
+    /// Whether every corner's check passed.
+    pub passed: bool,
+    /// The λ the blocks were built with (the design's).
+    pub lambda: f64,
+    /// One per corner: its index, δ and the check.
+    pub corners: Vec<VertexCheck>,
+    /// The smallest scaled minimum eigenvalue less its rounding bound over the corners (≥ 0
+    /// when all pass), and the corner where it is.
+    pub worst_margin: f64,
+    /// Index of the corner with [`VertexCertificate::worst_margin`].
+    pub worst_corner: usize,
+}
+
+/// One corner's vertex LMI.
+#[derive(Debug, Clone, Serialize)]
+pub struct VertexCheck {
+    /// The corner's index (bit i set: parameter i at its upper end).
+    pub index: usize,
+    /// δ at the corner, per parameter (file order).
+    pub delta: Vec<f64>,
+    /// ρ(A_v + B_vK): at most √λ when the check passes.
+    pub spectral_radius: f64,
+    /// λ_min of the scaled block, compared with its rounding bound τ.
+    pub check: Check,
+}
+
+/// The vertex LMIs of [`VertexCertificate`] for the point (Y, F) and gain K at λ, over the
+/// plant's robust corners ([`crate::plant::Plant::robust_corners`]); None for a nominal
+/// design. Entry magnitudes: |λY|, (n + m)(|A_v||Y| + |B_v||F|) (a dot product of n + m
+/// terms rounds by at most (n + m)ε times the sum of their magnitudes) and |Y|.
+pub fn evaluate_vertices(
+    plant: &crate::plant::Plant,
+    v: &Variables,
+    k: &DMatrix<f64>,
+    lambda: f64,
+    tol: &Tolerances,
+) -> Result<Option<VertexCertificate>> {
+    let (Some(unc), corners) = (&plant.uncertainty, plant.robust_corners()) else {
+        return Ok(None);
+    };
+    if corners.is_empty() {
+        return Ok(None);
+    }
+    let y = linalg::symmetrize(&v.y);
+    let y_abs = y.abs();
+    let terms = (plant.n() + plant.m()) as f64;
+    let mut out = Vec::new();
+    for c in &corners {
+        let g = &c.a * &y + &c.b * &v.f;
+        let block = linalg::block2(&(&y * lambda), &g, &g.transpose(), &y);
+        let g_mag = (c.a.abs() * &y_abs + c.b.abs() * v.f.abs()) * terms;
+        let mag = linalg::block2(&(&y_abs * lambda), &g_mag, &g_mag.transpose(), &y_abs);
+        let (e, tau) = scaled_psd(&block, &mag, tol.psd_rounding_factor)?;
+        let name = format!(
+            "vertex LMI at corner {} ({}): scaled min eig",
+            c.index,
+            unc.describe(&c.delta)
+        );
+        out.push(VertexCheck {
+            index: c.index,
+            delta: c.delta.clone(),
+            spectral_radius: linalg::spectral_radius(&(&c.a + &c.b * k))?,
+            check: Check::new(name, e, Relation::AtLeast, tau - tol.lmi),
+        });
+    }
+    let (worst_corner, worst_margin) = out
+        .iter()
+        .map(|c| (c.index, c.check.value - c.check.limit))
+        .fold((0, f64::INFINITY), |w, c| if c.1 < w.1 { c } else { w });
+    Ok(Some(VertexCertificate {
+        passed: out.iter().all(|c| c.check.passed),
+        lambda,
+        corners: out,
+        worst_margin,
+        worst_corner,
+    }))
 }
 
 /// The limit part of the certificate (docs/theory.md (e)); None in [`Certificate`] when no
@@ -791,6 +879,7 @@ pub fn evaluate_with_limits(
             trace_sigma: s.trace(),
             trace_stationary: stationary.trace(),
             limits,
+            vertices: None,
         },
         closed_loop: sp.closed_loop,
         eigenvalues: sp.eigenvalues,
@@ -808,9 +897,11 @@ impl Certificate {
                 .chain(&l.state_checks)
                 .chain(&l.peak_checks)
         });
+        let vertex_checks = self.vertices.iter().flat_map(|v| v.corners.iter().map(|c| &c.check));
         self.checks
             .iter()
             .chain(limit_checks)
+            .chain(vertex_checks)
             .filter(|c| !c.passed)
             .map(|c| format!("{} = {:.3e} (needs {} {:.3e})", c.name, c.value, c.relation, c.limit))
             .collect::<Vec<_>>()

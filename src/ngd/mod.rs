@@ -223,7 +223,79 @@ impl DesignOptions {
 /// constraints too, the certificate checks them ([`certificate::LimitCertificate`]), and an
 /// infeasible problem's error names the limit whose removal restores feasibility
 /// ([`limited::explain_infeasible`]).
+///
+/// A robust plant ([`Plant::robust`], docs/theory.md (g)) adds the vertex LMIs of
+/// [`sdp::VertexRows`] (solved by Clarabel only: ngd-ipm has no rows for them) and their
+/// check ([`certificate::evaluate_vertices`]); when no design exists the error names the
+/// corner that prevents it ([`explain_robust`]).
 pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
+    match unexplained(plant, params, opts) {
+        Err(e @ (Error::Infeasible(_) | Error::SolverFailed(_) | Error::CertificateFailed(_)))
+            if !plant.robust.is_empty() =>
+        {
+            Err(explain_robust(plant, params, opts, e)?)
+        }
+        other => other,
+    }
+}
+
+/// Why a robust design failed, by solving Theorem 1 with one corner's vertex LMI at a time
+/// (docs/theory.md (g), "When no robust design exists"): the nominal plant's own error when
+/// it alone has no design; else the first corner that alone has none, named by its δ, with
+/// the constraint (contraction at λ, or the limits where the corner contracts without
+/// them); else that no single corner prevents it. Infeasible (exit 5) unless the nominal
+/// plant's own error says otherwise.
+pub fn explain_robust(plant: &Plant, params: NgdParams, opts: &DesignOptions, err: Error) -> Result<Error> {
+    let with = |robust: Vec<usize>, p: &Plant| Plant { robust, ..p.clone() };
+    let fails = |p: &Plant| match unexplained(p, params, opts) {
+        Ok(_) => Ok(None),
+        Err(e @ (Error::Infeasible(_) | Error::SolverFailed(_) | Error::CertificateFailed(_))) => Ok(Some(e)),
+        Err(e) => Err(e),
+    };
+    let at = format!("alpha = {}, lambda = {}", params.alpha, params.lambda);
+    if let Some(e) = fails(&with(Vec::new(), plant))? {
+        return Ok(e);
+    }
+    let unc = plant.uncertainty.clone().unwrap_or_default();
+    let corners = plant.robust_corners();
+    let mut blocking = Vec::new();
+    for c in &corners {
+        if let Some(e) = fails(&with(vec![c.index], plant))? {
+            blocking.push((c, e));
+        }
+    }
+    let Some((c, e)) = blocking.first() else {
+        return Ok(Error::Infeasible(format!(
+            "no robust design for {at}: Theorem 1 with the vertex LMI of each of the {} corners alone has a certified design, but not with all of them together, so no single corner prevents it ({err})",
+            corners.len()
+        )));
+    };
+    let how = match e {
+        Error::Infeasible(_) => "Clarabel's certificate of infeasibility",
+        _ => "no certified point found, not a proof",
+    };
+    let unlimited = Plant {
+        limits: crate::limits::Limits::unlimited(plant.n(), plant.m()),
+        ..with(vec![c.index], plant)
+    };
+    let constraint = match plant.limits.is_active() && fails(&unlimited)?.is_none() {
+        true => format!("the limits with contraction at lambda = {}", params.lambda),
+        false => format!("contraction at lambda = {}", params.lambda),
+    };
+    let more = match blocking.len() {
+        1 => String::new(),
+        k => format!("; {} more corners alone have none either", k - 1),
+    };
+    Ok(Error::Infeasible(format!(
+        "no robust design for {at}: {constraint} at the corner {} (corner {} of {}) has no design even beside the nominal plant alone ({how}){more}",
+        unc.describe(&c.delta),
+        c.index,
+        corners.len()
+    )))
+}
+
+/// [`design`] without the robust explanation (the bisections call it at every step).
+fn unexplained(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
     if opts.objective == Objective::Effort {
         return effort_design(plant, params, opts);
     }
@@ -248,7 +320,7 @@ pub fn design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<
 /// design lists both stages' attempts.
 fn effort_design(plant: &Plant, params: NgdParams, opts: &DesignOptions) -> Result<NgdDesign> {
     let stage = |objective| {
-        design(
+        unexplained(
             plant,
             params,
             &DesignOptions {
@@ -419,6 +491,10 @@ pub enum MinLambdaKind {
     Limited,
     /// Without limits: the smallest λ certified numerically; the infimum is 0.
     Numerical,
+    /// Without limits, robust (docs/theory.md (g)): the smallest λ with a certified design
+    /// whose vertex LMIs hold at every corner; a real minimum (the set of such λ is an
+    /// interval, as in (e)), to the bisection's bracket, each step decided by a solve.
+    Robust,
 }
 
 /// Tolerance on λ of the bisection in [`min_lambda`].
@@ -551,7 +627,7 @@ fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Resu
     // The certified design at λ has ρ² ≤ λ, so ρ² is also feasible: start the bracket there.
     let mut hi = best.certificate.spectral_radius.powi(2).max(f64::MIN_POSITIVE);
     if hi < MAX_LAMBDA {
-        match design(plant, NgdParams::new(alpha, hi)?, opts) {
+        match unexplained(plant, NgdParams::new(alpha, hi)?, opts) {
             Ok(d) => best = d,
             Err(_) => hi = MAX_LAMBDA,
         }
@@ -563,7 +639,7 @@ fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Resu
     while hi - lo > MIN_LAMBDA_TOL {
         let mid = 0.5 * (lo + hi);
         solves += 1;
-        match design(plant, NgdParams::new(alpha, mid)?, opts) {
+        match unexplained(plant, NgdParams::new(alpha, mid)?, opts) {
             Ok(d) => {
                 hi = mid;
                 best = d;
@@ -581,7 +657,10 @@ fn numerical_min_lambda(plant: &Plant, alpha: f64, opts: &DesignOptions) -> Resu
         lower: lo,
         solves,
         tolerance: MIN_LAMBDA_TOL,
-        kind: MinLambdaKind::Numerical,
+        kind: match plant.robust.is_empty() {
+            true => MinLambdaKind::Numerical,
+            false => MinLambdaKind::Robust,
+        },
         binding: Vec::new(),
     })
 }
@@ -644,7 +723,8 @@ fn synthesize(
     let at = format!("alpha = {}, lambda = {}", params.alpha, params.lambda);
     let structure = match (fixed_gain, feasibility(plant, params.lambda)) {
         // The theory's "feasible" is for Theorem 1 without limits.
-        (None, Feasibility::Feasible) if plant.limits.is_active() => Feasibility::Undecided,
+        // Nor with the vertex LMIs of a robust design.
+        (None, Feasibility::Feasible) if plant.limits.is_active() || !plant.robust.is_empty() => Feasibility::Undecided,
         (None, f) => f,
         (Some(_), _) => Feasibility::Undecided,
     };
@@ -654,9 +734,11 @@ fn synthesize(
         )));
     }
     let balance = recovery::Scaling::balance(&plant.a, &plant.b, &plant.w);
+    // ngd-ipm has no rows for a robust design's vertex LMIs: Clarabel's steps solve it.
     let steps: Vec<Step> = retry_sequence(opts.solver)
         .into_iter()
         .filter(|s| s.supports(&opts.objective))
+        .filter(|s| plant.robust.is_empty() || s.solver() != Some(SolverChoice::Ipm))
         .collect();
     let mut walk = solve::walk(plant, params, opts, &steps, &balance, fixed_gain)?;
     let optimum = opts.objective.is_optimum();
@@ -676,7 +758,8 @@ fn synthesize(
             return Ok(NgdDesign::new(point, walk.attempts, Formulation::Reduced, None));
         }
     }
-    if fixed_gain.is_none() && opts.fallback && !optimum {
+    // A pole placement knows no corners: it is not tried for a robust design.
+    if fixed_gain.is_none() && opts.fallback && !optimum && plant.robust.is_empty() {
         if let Some(point) = construction::fallback(plant, params, &opts.tolerances, &balance, &mut walk.attempts) {
             return Ok(NgdDesign::new(point, walk.attempts, opts.formulation, None));
         }
@@ -750,6 +833,11 @@ pub fn certify(
     let limits = certificate::LimitProblem::of(plant);
     let mut e = certificate::evaluate_with_limits(&problem, limits.as_ref(), &v, &k, tol).map_err(|e| e.to_string())?;
     e.certificate.before_polish = Some(before);
+    e.certificate.vertices =
+        certificate::evaluate_vertices(plant, &v, &k, params.lambda, tol).map_err(|e| e.to_string())?;
+    if e.certificate.vertices.as_ref().is_some_and(|c| !c.passed) {
+        e.certificate.passed = false;
+    }
     if !e.certificate.passed {
         return Err(e.certificate.failures());
     }

@@ -101,6 +101,47 @@ impl LimitRows {
     }
 }
 
+/// The robust design's vertex constraints (docs/theory.md (g)): with Theorem 1's Y and F,
+/// [[λY, A_vY + B_vF], [(A_vY + B_vF)ᵀ, Y]] ⪰ 0 at every corner (A_v, B_v) of the
+/// uncertainty box. A_vY + B_vF is affine in (A_v, B_v), so the LMI then holds at every
+/// plant of the box, and K = FY⁻¹ contracts at rate √λ over the whole set.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VertexRows {
+    /// (A_v, B_v) per corner, in the program's coordinates.
+    pub corners: Vec<(DMatrix<f64>, DMatrix<f64>)>,
+}
+
+/// The feasibility program asks the vertex LMIs at λ(1 − VERTEX_MARGIN), so that its point
+/// still certifies at λ for the written numbers (as `robust::MARGIN` for a given gain); the
+/// objective programs ask them at their own λ(1 − [`OBJECTIVE_MARGIN`]).
+pub const VERTEX_MARGIN: f64 = 1e-6;
+
+impl VertexRows {
+    /// The corners the plant's designs must contract at ([`crate::plant::Plant::robust`]);
+    /// None for a nominal design.
+    pub fn of(plant: &crate::plant::Plant) -> Option<VertexRows> {
+        let corners: Vec<_> = plant.robust_corners().into_iter().map(|c| (c.a, c.b)).collect();
+        (!corners.is_empty()).then_some(VertexRows { corners })
+    }
+
+    /// The same constraints for the balanced problem: Â_v = T⁻¹A_vT, B̂_v = T⁻¹B_vS, exactly
+    /// as A and B (the block is s·diag(T, T)·(its hatted block)·diag(T, T)ᵀ, a congruence).
+    pub fn scaled(&self, sc: &super::recovery::Scaling) -> VertexRows {
+        let n = sc.t.len();
+        let w = DMatrix::identity(n, n);
+        VertexRows {
+            corners: self
+                .corners
+                .iter()
+                .map(|(a, b)| {
+                    let (a, b, _) = sc.apply(a, b, &w);
+                    (a, b)
+                })
+                .collect(),
+        }
+    }
+}
+
 /// δ of the reduced formulation's Σ − W ⪰ δW when limits are active (see the module doc):
 /// it tightens every limit by a factor √(1 + δ) at most, far inside the bisection bracket.
 pub const REDUCED_LIMIT_MARGIN: f64 = 1e-6;
@@ -279,7 +320,8 @@ fn sum((mut t1, c1): Aff, (t2, c2): Aff) -> Aff {
 /// Builds Theorem 1 for A (n×n), B (n×m), W, α and λ with a zero objective (a
 /// feasibility problem, as in the paper). With `fixed_gain = Some(K)` it adds the m·n
 /// equalities F = K Y (the search for Y, Σ, M representing a given gain); with `limits`
-/// the constraints of [`LimitRows`] (after Theorem 1's cones).
+/// the constraints of [`LimitRows`] (after Theorem 1's cones); with `vertices` the vertex
+/// LMIs of [`VertexRows`] at λ(1 − [`VERTEX_MARGIN`]) (last).
 #[allow(clippy::too_many_arguments)]
 pub fn build(
     a: &DMatrix<f64>,
@@ -290,6 +332,7 @@ pub fn build(
     fixed_gain: Option<&DMatrix<f64>>,
     formulation: Formulation,
     limits: Option<&LimitRows>,
+    vertices: Option<&VertexRows>,
 ) -> ConicData {
     let lay = Layout {
         n: a.nrows(),
@@ -308,7 +351,10 @@ pub fn build(
             _ => 1.0,
         },
     };
-    let (rows, cones) = theorem_rows(&entries, fixed_gain, limits);
+    let (mut rows, mut cones) = theorem_rows(&entries, fixed_gain, limits);
+    if let Some(v) = vertices {
+        push_vertices(&mut rows, &mut cones, &lay, v, lambda * (1.0 - VERTEX_MARGIN));
+    }
     assemble(rows, cones, lay, limits.is_some_and(|l| l.relax))
 }
 
@@ -442,7 +488,8 @@ pub const OBJECTIVE_MARGIN: f64 = 1e-6;
 
 /// Builds an objective program (docs/theory.md (f)) on the reduced formulation: S = Sᵀ,
 /// [[λ(1 − δ)Y, Z], [Z, Y]] ⪰ 0, Σ − (1 + δ)W ⪰ 0 with δ = [`OBJECTIVE_MARGIN`], the
-/// limit rows if any, and the objective's rows and linear objective.
+/// limit rows if any, the vertex LMIs at λ(1 − δ) if any ([`VertexRows`]), and the
+/// objective's rows and linear objective.
 #[allow(clippy::too_many_arguments)]
 pub fn build_objective(
     a: &DMatrix<f64>,
@@ -452,6 +499,7 @@ pub fn build_objective(
     lambda: f64,
     objective: &ObjectiveRows,
     limits: Option<&LimitRows>,
+    vertices: Option<&VertexRows>,
 ) -> ConicData {
     let lay = Layout {
         n: a.nrows(),
@@ -469,6 +517,9 @@ pub fn build_objective(
     };
     let limits = limits.map(|l| l.tightened(OBJECTIVE_MARGIN));
     let (mut rows, mut cones) = theorem_rows(&e, None, limits.as_ref());
+    if let Some(v) = vertices {
+        push_vertices(&mut rows, &mut cones, &lay, v, e.lambda);
+    }
     let mut q = vec![0.0; lay.len() + objective.extra(lay.m)];
     push_objective(&mut rows, &mut cones, &e, objective, &mut q);
     let ncols = q.len();
@@ -687,6 +738,24 @@ fn push_limits(rows: &mut Rows, cones: &mut Vec<SupportedConeT<f64>>, lay: &Layo
     }
 }
 
+/// The rows and cones of [`VertexRows`] at `lambda`: one 2n×2n PSD cone per corner,
+/// [[λY, G_v], [G_vᵀ, Y]] with G_v = A_vY + B_vF.
+fn push_vertices(rows: &mut Rows, cones: &mut Vec<SupportedConeT<f64>>, lay: &Layout, v: &VertexRows, lambda: f64) {
+    let (n, m) = (lay.n, lay.m);
+    let y = |i: usize, j: usize| -> Aff { (vec![(lay.sym(Sym::Y, i, j), 1.0)], 0.0) };
+    let lambda_y = |i: usize, j: usize| scaled(y(i, j), lambda);
+    for (a, b) in &v.corners {
+        // (A_vY + B_vF)_rc = Σ_k A_rk Y_kc + Σ_l B_rl F_lc.
+        let g = |r: usize, c: usize| -> Aff {
+            let mut t: Vec<(usize, f64)> = (0..n).map(|k| (lay.sym(Sym::Y, k, c), a[(r, k)])).collect();
+            t.extend((0..m).map(|l| (lay.f(l, c), b[(r, l)])));
+            (t, 0.0)
+        };
+        rows.push_psd(2 * n, block(n, &lambda_y, &g, &y));
+        cones.push(SupportedConeT::PSDTriangleConeT(2 * n));
+    }
+}
+
 /// Reads Y, F, Σ and M of Theorem 1 from a solution vector, as the solver returned them
 /// (Y and, in the full formulation, Σ and M are symmetric by the layout). Where Σ was
 /// eliminated it is ((I − A) Y − B F)/(2α), not symmetrised (its asymmetry is the residual
@@ -875,7 +944,7 @@ mod tests {
         let b = DMatrix::from_row_slice(3, 2, &[0.5, 0.1, 1.0, -0.4, 0.2, 0.3]);
         let w = DMatrix::from_row_slice(3, 3, &[0.2, 0.05, 0.0, 0.05, 0.1, 0.01, 0.0, 0.01, 0.3]);
         let (alpha, lambda) = (0.3, 0.8);
-        let data = build(&a, &b, &w, alpha, lambda, None, Formulation::Reduced, None);
+        let data = build(&a, &b, &w, alpha, lambda, None, Formulation::Reduced, None, None);
         let lay = data.layout;
         assert_eq!(lay.len(), 6 + 6);
         let x: Vec<f64> = (0..lay.len()).map(|k| 0.1 * (k as f64 + 1.0).sin()).collect();
@@ -916,8 +985,8 @@ mod tests {
                 states: vec![(1, 0.25)],
                 relax,
             };
-            let plain = build(&a, &b, &w, 0.3, 0.8, None, Formulation::Full, None);
-            let data = build(&a, &b, &w, 0.3, 0.8, None, Formulation::Full, Some(&lim));
+            let plain = build(&a, &b, &w, 0.3, 0.8, None, Formulation::Full, None, None);
+            let data = build(&a, &b, &w, 0.3, 0.8, None, Formulation::Full, Some(&lim), None);
             let lay = data.layout;
             let gamma = 0.7;
             let mut x: Vec<f64> = (0..lay.len()).map(|k| 0.1 * (k as f64 + 1.0).sin()).collect();
@@ -968,7 +1037,7 @@ mod tests {
         let b = DMatrix::from_row_slice(2, 1, &[0.5, 1.0]);
         let w = DMatrix::from_row_slice(2, 2, &[0.2, 0.05, 0.05, 0.1]);
         let (alpha, lambda) = (0.3, 0.8);
-        let data = build(&a, &b, &w, alpha, lambda, None, Formulation::Full, None);
+        let data = build(&a, &b, &w, alpha, lambda, None, Formulation::Full, None, None);
         let lay = data.layout;
         let x: Vec<f64> = (0..lay.len()).map(|k| 0.1 * (k as f64 + 1.0).sin()).collect();
         let (y, s, m, f) = (

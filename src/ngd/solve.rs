@@ -87,21 +87,33 @@ fn clarabel_solve(
     // From the start of the step (building the program included); not with `verbose`, where
     // Clarabel's own log shows the iterations.
     let progress = Progress::new(opts.progress && !opts.verbose, "Clarabel", &cfg.label);
-    let (abw, gain, limits) = match scaling {
+    let vertices = sdp::VertexRows::of(plant);
+    let (abw, gain, limits, vertices) = match scaling {
         Some(s) => (
             s.apply(&plant.a, &plant.b, &plant.w),
             fixed_gain.map(|k| s.gain_to_scaled(k)),
             limits.map(|r| r.scaled(s)),
+            vertices.map(|v| v.scaled(s)),
         ),
         None => (
             (plant.a.clone(), plant.b.clone(), plant.w.clone()),
             fixed_gain.cloned(),
             limits.cloned(),
+            vertices,
         ),
     };
     let (a, b, w) = &abw;
     let data = match opts.objective.rows(plant) {
-        Some(rows) => sdp::build_objective(a, b, w, params.alpha, params.lambda, &rows, limits.as_ref()),
+        Some(rows) => sdp::build_objective(
+            a,
+            b,
+            w,
+            params.alpha,
+            params.lambda,
+            &rows,
+            limits.as_ref(),
+            vertices.as_ref(),
+        ),
         None => sdp::build(
             a,
             b,
@@ -111,6 +123,7 @@ fn clarabel_solve(
             gain.as_ref(),
             opts.formulation,
             limits.as_ref(),
+            vertices.as_ref(),
         ),
     };
     // An optimum is compared across solvers (tests/objectives.rs): tighter than Clarabel's
@@ -307,6 +320,7 @@ fn refined(
         params.lambda,
         &rows,
         limits.as_ref(),
+        sdp::VertexRows::of(plant).as_ref(),
     );
     let x = sdp::pack_objective(&data.layout, &rows, &v.y, &v.f)?;
     let (xr, refinement) = super::kkt::refine(&data, &x)?;
