@@ -41,5 +41,6 @@ mod progress;
 mod properties;
 mod recovery;
 mod robust;
+mod robust_design;
 mod strings;
 mod theory;

@@ -9,7 +9,7 @@ Usage (from the repository root):
 Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives,dare_indefinite,margins,kalman}.json
 (`--only darex` for darex.json, `--only limits` for limits.json, `--only objectives` for
 objectives.json, `--only random_plants` for random_plants.json, `--only dare_indefinite` for
-dare_indefinite.json, `--only margins` for margins.json, `--only kalman` for kalman.json).  The output is
+dare_indefinite.json, `--only margins` for margins.json, `--only kalman` for kalman.json, `--only robust` for robust_design.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
 the script twice with the same package versions gives byte-identical files.
 
@@ -842,8 +842,9 @@ class ObjProgram:
     State limits are rows h_j with h_j^T Y h_j <= xbar_j^2 (h_j = e_j in the plant's coordinates)."""
 
     def __init__(self, A, B, W, alpha, lam, kind, Q=None, R=None, N=None, x0s=(), u_max=None, s=None,
-                 H=(), use_limits=None, weight=None, tau=None):
+                 H=(), use_limits=None, weight=None, tau=None, vertices=()):
         self.A, self.B, self.W = A, B, W
+        self.V = [(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for a, b in vertices]
         n, m = B.shape
         self.n, self.m, self.alpha, self.lam, self.kind = n, m, alpha, lam, kind
         self.Q, self.R, self.N = Q, R, N
@@ -871,7 +872,8 @@ class ObjProgram:
         return ObjProgram(T @ self.A @ Ti, T @ self.B @ Di, sym(T @ self.W @ T.T), self.alpha, self.lam, self.kind,
                           x0s=[T @ x for x in self.x0s], u_max=d * self.u_max, s=d * self.s,
                           H=[(Ti.T @ h, xb) for h, xb in self.H], use_limits=self.use_limits,
-                          weight=None if self.weight is None else sym(Ti.T @ self.weight @ Ti), tau=self.tau, **kw)
+                          weight=None if self.weight is None else sym(Ti.T @ self.weight @ Ti), tau=self.tau,
+                          vertices=[(T @ a @ Ti, T @ b @ Di) for a, b in self.V], **kw)
 
     def blocks(self, Y, F, e, lib):
         n, m = self.n, self.m
@@ -906,6 +908,10 @@ class ObjProgram:
             if self.tau is not None:
                 tr = cp.trace(self.weight @ Y) if lib is cp else np.trace(self.weight @ Y)
                 out.append(("trace_cap", self.tau - tr))
+        # the robust design's vertex LMIs (ngd::sdp::VertexRows), at lambda (1 - delta) like L1
+        for j, (Av, Bv) in enumerate(self.V):
+            G = Av @ Y + Bv @ F
+            out.append((f"V_{j}", _blk([[self.lam * (1 - OBJ_DELTA) * Y, G], [G.T, Y]], lib)))
         return out
 
     def objective_of(self, Y, F, e, lib=np):
@@ -1293,12 +1299,12 @@ def obj_program(plant, kind, alpha, lam, u_max, x_max, x0s, **kw):
     return ObjProgram(plant["A"], plant["B"], plant["W"], alpha, lam, kind, x0s=x0s, u_max=u_max, H=H, **kw)
 
 
-def objective_cost_case(name, plant, alpha, lam, Q, R, N, u_max=None, x_max=None, x0s=None, rng=None):
+def objective_cost_case(name, plant, alpha, lam, Q, R, N, u_max=None, x_max=None, x0s=None, rng=None, vertices=()):
     n, m = plant["B"].shape
     u_max = np.full(m, np.inf) if u_max is None else np.asarray(u_max, dtype=float)
     x_max = np.full(n, np.inf) if x_max is None else np.asarray(x_max, dtype=float)
     x0s = plant["x0s"] if x0s is None else x0s
-    prog = obj_program(plant, "cost", alpha, lam, u_max, x_max, x0s, Q=Q, R=R, N=N)
+    prog = obj_program(plant, "cost", alpha, lam, u_max, x_max, x0s, Q=Q, R=R, N=N, vertices=vertices)
     case = obj_case_head(name, plant, "cost", alpha, lam, u_max, x_max, x0s)
     case.update({"Q": mat(Q), "R": mat(R), "N": mat(N), "limits_active": prog.use_limits})
     res, alt = obj_solution(prog, name, rng, obj_cost_starts(prog))
@@ -1333,7 +1339,7 @@ def noise_free_input_peaks(Acl, K, x0s, steps):
     return pu
 
 
-def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=None, rng=None):
+def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=None, rng=None, vertices=()):
     """effort with the tie-break: stage 0: tau0 = min tr(W^-1 Y) over T, X0, U, S (attained); stage 1: the
     effort program of the spec plus tr(W^-1 Y) <= rho tau0 (rho = OBJ_EFFORT_RHO). The spec's effort
     program alone (no cap) is also solved and stored under spec_program (its infimum is not attained
@@ -1348,7 +1354,7 @@ def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=N
     case["input_scales"] = vec(s)
     T0 = inv_sqrt_spd(plant["W"])
     # the spec's program as stated (no tie-break), W-normalised coordinates
-    spec = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s)
+    spec = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s, vertices=vertices)
     sp = obj_solve(spec.transformed(T0, np.eye(m)), name + " spec")
     if sp is None:
         case["spec_program"] = {"status": "solver_error"}
@@ -1357,7 +1363,7 @@ def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=N
         case["spec_program"] = {"status": sp["status"], "tolerance": sp["tol"], "gamma": gs,
                                 "K": mat(Fs @ np.linalg.inv(Ys)), "trace_winv_y": float(np.trace(Winv @ Ys))}
     # stage 0
-    st0 = obj_program(plant, "ellipsoid", alpha, lam, u_max, x_max, x0s, weight=Winv)
+    st0 = obj_program(plant, "ellipsoid", alpha, lam, u_max, x_max, x0s, weight=Winv, vertices=vertices)
     starts0 = [(T0, np.eye(m)), (np.eye(n), np.eye(m))]
     r0 = obj_pipeline(st0, name + " stage0", starts0)
     if r0 is None:
@@ -1365,7 +1371,7 @@ def objective_effort_case(name, plant, alpha, lam, u_max=None, x_max=None, x0s=N
         return case
     tau0 = float(st0.c @ r0["x"])
     tau = OBJ_EFFORT_RHO * tau0
-    prog = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s, weight=Winv, tau=tau)
+    prog = obj_program(plant, "effort", alpha, lam, u_max, x_max, x0s, weight=Winv, tau=tau, vertices=vertices)
     # stage 1 from coordinates recentred on the stage-0 solution
     Y0, F0, _ = st0.unpack(r0["x"])
     res, alt = obj_solution(prog, name, rng, [obj_recentre(Y0, F0), (inv_sqrt_spd(Y0), np.eye(m))] + starts0)
@@ -1498,6 +1504,125 @@ def make_objectives(outdir):
 
 
 # --------------------------------------------------------------------------
+# --------------------------------------------------------------------------
+# robust_design.json: Theorem 1 plus the vertex LMIs at every corner (design --robust)
+# --------------------------------------------------------------------------
+ROBUST_CVXPY = "1.9"  # the cvxpy series of objectives.json (generator.cvxpy); refused otherwise
+ROBUST_VERTEX_MARGIN = 1e-6  # ngd::sdp::VERTEX_MARGIN of the feasibility program
+
+
+def uncertain_corners(A, B, params):
+    """(delta, A(delta), B(delta)) at the 2^k corners, corner j taking hi_i where bit i of j is set
+    (ngdctl's uncertainty::Uncertainty::corners order)."""
+    out = []
+    for j in range(1 << len(params)):
+        d = [p["hi"] if j >> i & 1 else p["lo"] for i, p in enumerate(params)]
+        Av = A + sum(di * p["A"] for di, p in zip(d, params))
+        Bv = B + sum(di * p["B"] for di, p in zip(d, params))
+        out.append((d, Av, Bv))
+    return out
+
+
+def load_uncertain(path, plant):
+    import tomllib
+    with open(path, "rb") as fh:
+        t = tomllib.load(fh)
+    n, m = plant["B"].shape
+    return [{"name": u["name"], "lo": float(u["range"][0]), "hi": float(u["range"][1]),
+             "A": np.array(u.get("A", np.zeros((n, n))), dtype=float),
+             "B": np.array(u.get("B", np.zeros((n, m))), dtype=float)} for u in t["uncertain"]]
+
+
+def robust_feasible_case(name, plant, params, alpha, lam):
+    """Theorem 1 (full, as printed) plus [[lam (1 - margin) Y, A_v Y + B_v F], [., Y]] >= 0 at every corner, zero
+    objective, CVXPY + Clarabel defaults: the point, the vertex blocks' unit-diagonal minimum eigenvalues."""
+    A, B, W = plant["A"], plant["B"], plant["W"]
+    corners = uncertain_corners(A, B, params)
+    prob, Y, Sig, M, F = theorem1_problem(A, B, W, alpha, lam)
+    cons = list(prob.constraints)
+    for _, Av, Bv in corners:
+        G = Av @ Y + Bv @ F
+        V = cp.bmat([[lam * (1 - ROBUST_VERTEX_MARGIN) * Y, G], [G.T, Y]])
+        cons.append((V + V.T) / 2 >> 0)
+    prob = cp.Problem(cp.Minimize(0), cons)
+    prob.solve(solver=cp.CLARABEL)
+    case = {"name": name, "objective": "feasible", "alpha": alpha, "lambda": lam, "status": prob.status}
+    if Y.value is None:
+        return case
+    Yv, Fv = sym(Y.value), F.value
+    K = Fv @ np.linalg.inv(Yv)
+    case.update({"Y": mat(Yv), "F": mat(Fv), "Sigma": mat(sym(Sig.value)), "M": mat(sym(M.value)), "K": mat(K),
+                 "vertex_min_eigs": [float(min_eig_unit_diag(np.block([[lam * Yv, Av @ Yv + Bv @ Fv],
+                                                                      [(Av @ Yv + Bv @ Fv).T, Yv]])))
+                                     for _, Av, Bv in corners],
+                 "corner_spectral_radii": [spectral_radius(Av + Bv @ K) for _, Av, Bv in corners]})
+    return case
+
+
+def robust_random_plant(rng):
+    """n = 3, m = 1: A = randn/sqrt(3) scaled to spectral radius 1.05, B = randn, W = G G^T/n + 0.1 I, and two
+    parameters: p1 in [-0.3, 0.3] with A_1 = randn/sqrt(3) scaled to spectral norm 1, p2 in [-0.2, 0.3] with
+    B_2 = B (an input gain of -20 % .. +30 %)."""
+    pl = objective_random_plant(rng, 3, 1, 1.05)
+    A1 = rng.standard_normal((3, 3)) / np.sqrt(3)
+    A1 /= np.linalg.norm(A1, 2)
+    params = [{"name": "p1", "lo": -0.3, "hi": 0.3, "A": A1, "B": np.zeros((3, 1))},
+              {"name": "p2", "lo": -0.2, "hi": 0.3, "A": np.zeros((3, 3)), "B": pl["B"].copy()}]
+    pl["name"] = "random_uncertain_n3_m1"
+    return pl, params
+
+
+def robust_plant_json(plant, params):
+    return {"A": mat(plant["A"]), "B": mat(plant["B"]), "W": mat(plant["W"]), "x0": [vec(x) for x in plant["x0s"]],
+            "uncertain": [{"name": p["name"], "range": [p["lo"], p["hi"]], "A": mat(p["A"]), "B": mat(p["B"])}
+                          for p in params]}
+
+
+def make_robust(outdir):
+    if not cp.__version__.startswith(ROBUST_CVXPY + "."):
+        raise SystemExit(f"robust_design.json: cvxpy {cp.__version__}, expected {ROBUST_CVXPY}.x as objectives.json")
+    root = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+    path = os.path.join(root, "plants", "qube_servo2_uncertain.toml")
+    qube = load_plant_toml(path)
+    qparams = load_uncertain(path, qube)
+    rng = np.random.default_rng(SEED + 9)
+    rplant, rparams = robust_random_plant(rng)
+    plants = [("qube", qube, qparams, 0.99), ("random", rplant, rparams, 0.8)]
+    cases = []
+    xrng = np.random.default_rng(SEED + 10)  # cross-check coordinates
+    for tag, pl, params, lam in plants:
+        n, m = pl["B"].shape
+        corners = uncertain_corners(pl["A"], pl["B"], params)
+        verts = [(Av, Bv) for _, Av, Bv in corners]
+        c = robust_feasible_case(f"{tag}_feasible", pl, params, 0.018, lam)
+        c["plant"] = tag
+        cases.append(c)
+        c = objective_cost_case(f"{tag}_cost", pl, 0.018, lam, np.eye(n), np.eye(m), np.zeros((n, m)), rng=xrng,
+                                vertices=verts)
+        c["plant"] = tag
+        if "K" in c:
+            K = np.array(c["K"])
+            c["corner_spectral_radii"] = [spectral_radius(Av + Bv @ K) for Av, Bv in verts]
+        cases.append(c)
+    gen = generator_info(
+        "CVXPY + Clarabel solutions of the robust NGD programs of ngdctl design --robust (docs/theory.md (g)): "
+        "Theorem 1 at the nominal plant plus, at every corner v of the [[uncertain]] box (corner j: parameter i at hi "
+        "where bit i of j is set), [[lambda' Y, A_v Y + B_v F], [(A_v Y + B_v F)^T, Y]] >= 0 with Theorem 1's Y and F. "
+        f"feasible: Theorem 1 as printed (full), lambda' = lambda (1 - {ROBUST_VERTEX_MARGIN:g}) (ngd::sdp::VERTEX_MARGIN), "
+        "zero objective, Clarabel defaults; vertex_min_eigs are the unit-diagonal minimum eigenvalues of the vertex "
+        "blocks at lambda. cost: the program and pipeline of objectives.json (reduced form, margin delta in L1, LW, C "
+        "and the vertex LMIs: lambda' = lambda (1 - delta)), Q = I, R = I, N = 0, KKT-polished. Plants: "
+        "plants/qube_servo2_uncertain.toml at lambda = 0.99; a random n = 3, m = 1 plant with two parameters "
+        "(robust_random_plant) at lambda = 0.8, where corner vertex LMIs bind at the cost optimum.",
+        SEED + 9)
+    gen["delta"] = OBJ_DELTA
+    gen["vertex_margin"] = ROBUST_VERTEX_MARGIN
+    write_json(os.path.join(outdir, "robust_design.json"),
+               {"generator": gen, "plants": {tag: robust_plant_json(pl, params) for tag, pl, params, _ in plants},
+                "cases": cases})
+    return cases
+
+
 def scipy_darex_cases():
     """The real-valued cases of SciPy's own DARE test suite
     (scipy/linalg/tests/test_solvers.py::TestSolveDiscreteAre, DAREX examples of
@@ -2086,9 +2211,9 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
     ap.add_argument("--only", choices=["random_plants", "darex", "limits", "objectives", "dare_indefinite", "margins",
-                                       "kalman"],
+                                       "kalman", "robust"],
                     help="write only this fixture (random_plants.json, darex.json, limits.json, "
-                         "objectives.json, dare_indefinite.json, margins.json or kalman.json)")
+                         "objectives.json, dare_indefinite.json, margins.json, kalman.json or robust_design.json)")
     args = ap.parse_args()
     outdir = os.path.normpath(args.outdir)
     os.makedirs(outdir, exist_ok=True)
@@ -2124,6 +2249,11 @@ def main():
     if args.only == "kalman":
         print_kalman(make_kalman(outdir))
         return 0
+    if args.only == "robust":
+        for c in make_robust(outdir):
+            print(f"  {c['name']:<16} {c['status']:<10} K={c.get('K')} "
+                  f"vertex={c.get('vertex_min_eigs', c.get('constraint_min_eigs', {}))}")
+        return 0
 
     ngd = make_ngd(outdir)
     dare = make_dare(outdir, np.random.default_rng(SEED + 2))
@@ -2135,6 +2265,7 @@ def main():
     make_dare_indefinite(outdir, np.random.default_rng(SEED + 7))
     print_margins(make_margins(outdir))
     print_kalman(make_kalman(outdir))
+    make_robust(outdir)
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))

@@ -105,3 +105,40 @@ pub fn verify_design(p: &ngdctl::plant::Plant, d: &ngdctl::ngd::NgdDesign) -> Re
         &d.k,
     )
 }
+
+/// The robust design's vertex LMIs (docs/theory.md (g)), recomputed from Y, F and the corner
+/// plants alone: at every corner (A_v, B_v) the block [[λY, A_vY + B_vF], [(A_vY + B_vF)ᵀ, Y]]
+/// scaled to a unit diagonal has smallest eigenvalue ≥ −[`TOL`] (nalgebra's own symmetric
+/// eigensolver), and ρ(A_v + B_vK) ≤ √λ + [`TOL`] (the consequence at the corner itself).
+/// Returns the scaled minimum eigenvalue per corner; Err names the first corner that fails.
+pub fn verify_vertices(
+    corners: &[(DMatrix<f64>, DMatrix<f64>)],
+    lambda: f64,
+    y: &DMatrix<f64>,
+    f: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<Vec<f64>, String> {
+    let mut out = Vec::new();
+    for (v, (a, b)) in corners.iter().enumerate() {
+        let g = a * y + b * f;
+        let blk = block(&(y * lambda), &g, y);
+        let d: Vec<f64> = (0..blk.nrows()).map(|i| 1.0 / blk[(i, i)].sqrt()).collect();
+        let scaled = DMatrix::from_fn(blk.nrows(), blk.ncols(), |i, j| blk[(i, j)] * d[i] * d[j]);
+        let sym = (&scaled + scaled.transpose()) * 0.5;
+        let lo = nalgebra::SymmetricEigen::new(sym)
+            .eigenvalues
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        if !within(-lo, TOL) {
+            return Err(format!("corner {v}: vertex LMI scaled min eigenvalue {lo:e}"));
+        }
+        let acl = a + b * k;
+        let rho = acl.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        if !within(rho, lambda.sqrt() + TOL) {
+            return Err(format!("corner {v}: rho(A_v + B_v K) = {rho} > sqrt(lambda)"));
+        }
+        out.push(lo);
+    }
+    Ok(out)
+}
