@@ -68,8 +68,8 @@ fn cost(p: &plant::Plant) -> Objective {
 }
 
 /// The cost optimum of the robust program is unique (CVXPY's KKT-polished point, Jacobian
-/// full rank): ngdctl's refined gain equals CVXPY's, measured within 1.3e-13 on the uncertain
-/// QUBE (λ = 0.99, where the vertex LMI of corner 10 binds) and 2.6e-15 on the random plant
+/// full rank): ngdctl's refined gain equals CVXPY's, measured within 4.1e-14 on the uncertain
+/// QUBE (λ = 0.99, where the vertex LMI of corner 10 binds) and 1.6e-15 on the random plant
 /// (λ = 0.8, corners 0 and 3 bind); asserted to 1e-9. Feasible has no unique point: CVXPY's
 /// point passes ngdctl's certificate, vertex LMIs included, and ngdctl's own point passes the
 /// independent re-check; on the QUBE both are Clarabel's, and the gains agree to 1e-6.
@@ -114,17 +114,32 @@ fn robust_programs_match_cvxpy() {
 /// Every objective's robust design on the uncertain QUBE: the vertex LMIs re-checked
 /// independently at all 16 corners, and the gain analysed by `ngdctl robust`'s own code
 /// (robust::common_lyapunov: a common quadratic Lyapunov function of the corner loops at the
-/// design's λ) and 3000 seeded samples of the box, each with ρ ≤ √λ.
+/// design's λ) and 3000 seeded samples of the box, each with ρ ≤ √λ. The smallest λ certified
+/// over the box (robust::over_set), robust design against the nominal one, are the numbers
+/// docs/theory.md (g) quotes: feasible 0.978484 against 0.983570, cost 0.980828 against
+/// 0.991414, effort 0.977999 against none (the nominal effort gain has ρ = 1.0086 at a corner).
 #[test]
 fn every_objective_is_robust_over_the_box() {
-    let p = plant::load(Some(Path::new(&uncertain_qube_path())))
-        .unwrap()
-        .robust()
-        .unwrap();
+    let nominal = plant::load(Some(Path::new(&uncertain_qube_path()))).unwrap();
+    let p = nominal.robust().unwrap();
     let unc = p.uncertainty.clone().unwrap();
-    for objective in [Objective::Feasible, cost(&p), Objective::Effort] {
+    let quoted = [(0.978484, Some(0.983570)), (0.980828, Some(0.991414)), (0.977999, None)];
+    for (objective, (robust_lambda, nominal_lambda)) in [Objective::Feasible, cost(&p), Objective::Effort]
+        .into_iter()
+        .zip(quoted)
+    {
         let name = objective.name();
-        let d = design(&p, 0.018, 0.99, objective).unwrap();
+        let d = design(&p, 0.018, 0.99, objective.clone()).unwrap();
+        let dn = design(&nominal, 0.018, 0.99, objective).unwrap();
+        let over = |k| robust::over_set(&nominal, &unc, k, 500).unwrap().certified_lambda;
+        let (r, n) = (over(&d.k).unwrap(), over(&dn.k));
+        eprintln!("{name}: certified over the box at {r} (robust design), {n:?} (nominal design)");
+        assert!((r - robust_lambda).abs() < 2e-5, "{name}: {r}");
+        match (n, nominal_lambda) {
+            (Some(n), Some(q)) => assert!((n - q).abs() < 2e-5, "{name}: nominal {n}"),
+            (None, None) => {}
+            other => panic!("{name}: nominal {other:?}"),
+        }
         let v = d.certificate.vertices.as_ref().expect("a robust certificate");
         assert!(v.passed && v.corners.len() == 16, "{name}");
         let eigs = verify_vertices(&corners(&p), 0.99, &d.y, &d.f, &d.k).unwrap();
@@ -262,6 +277,10 @@ fn min_lambda_with_robust() {
     assert_eq!(m.kind, ngd::MinLambdaKind::Robust);
     assert!((d.params.lambda - 0.977087).abs() < 2e-5, "{}", d.params.lambda);
     verify_vertices(&corners(&p), d.params.lambda, &d.y, &d.f, &d.k).unwrap();
+    // docs/theory.md (g): the free common Lyapunov function certifies this gain lower.
+    let unc = p.uncertainty.clone().unwrap();
+    let free = robust::over_set(&p, &unc, &d.k, 500).unwrap().certified_lambda.unwrap();
+    assert!((free - 0.95858).abs() < 5e-5, "{free}");
     // A smaller λ has no design (the bracket's lower end).
     let below = m.lower.unwrap_or(d.params.lambda * 0.999);
     assert!(design(&p, 0.018, below * 0.9999, Objective::Feasible).is_err());

@@ -46,7 +46,7 @@ pub struct Cli {
 pub enum Command {
     /// Synthesise and certify an NGD gain (Theorem 1) and write it with its trajectory.
     #[command(
-        after_help = "Examples:\n  ngdctl design --alpha 0.018\n  ngdctl design --alpha 0.018 --u-max 10 --lambda min\n  ngdctl design plants/qube_servo2.toml --alpha 0.018 --lambda 0.99 --out results/\n  ngdctl design --alpha 0.02 --format json --quiet"
+        after_help = "Examples:\n  ngdctl design --alpha 0.018\n  ngdctl design --alpha 0.018 --u-max 10 --lambda min\n  ngdctl design plants/qube_servo2.toml --alpha 0.018 --lambda 0.99 --out results/\n  ngdctl design --alpha 0.02 --format json --quiet\n  ngdctl design plants/qube_servo2_uncertain.toml --alpha 0.018 --robust"
     )]
     Design(design::DesignArgs),
     /// Discrete LQR gains from the Riccati equation (doubling + Newton), one folder per --lqr spec.
