@@ -891,7 +891,7 @@ pub struct NgdReport<'a> {
     pub achieved: Option<&'a crate::ngd::Achieved>,
     /// `design --robust` only: the robust design against the nominal one (docs/theory.md (g)).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub robust: Option<RobustDesignReport>,
+    pub robust: Option<Box<RobustDesignReport>>,
 }
 
 /// How a robust design was solved: the vertex LMIs have rows in Clarabel's program only.

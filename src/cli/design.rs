@@ -181,7 +181,7 @@ pub fn run(args: DesignArgs) -> Result<()> {
     };
     let robust = match plant.robust.is_empty() {
         true => None,
-        false => Some(robust_report(&plant, &d, &opts, output.steps)?),
+        false => Some(Box::new(robust_report(&plant, &d, &opts, output.steps)?)),
     };
     let mut result = results::controller_result(&plant, &d);
     let report = bisection.as_ref().map(|m| MinLambdaReport::new(&plant, m));
