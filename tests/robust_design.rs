@@ -165,8 +165,9 @@ fn every_objective_is_robust_over_the_box() {
 /// A planted non-robust gain: the nominal effort design at α = 0.018, λ = 0.99 is unstable at
 /// a corner of the box (ρ = 1.0086 measured), so its point, certified on the nominal plant,
 /// is refused on the robust plant, the failure naming a vertex LMI; and the robust effort
-/// design is certified there. Before the vertex check existed the point passed (the nominal
-/// certificate is all there was).
+/// design is certified there. With the vertex check computed but not failing the certificate
+/// (measured by disabling that line of `ngd::certify`) this test fails: `certify` returns Ok
+/// with `vertices.passed = false`, every corner's block negative (down to −0.0192 at corner 9).
 #[test]
 fn a_planted_non_robust_gain_is_refused() {
     let nominal = plant::load(Some(Path::new(&uncertain_qube_path()))).unwrap();
