@@ -278,7 +278,7 @@ pub fn augment(plant: &Plant, outputs: &[usize]) -> Result<Plant> {
         limits,
         measurement: Some(Measurement { c, ..y.clone() }),
         discretisation: None,
-        uncertainty: None,
+        uncertainty: plant.uncertainty.as_ref().map(|u| u.padded(p)),
         tracking: Some(t),
         ..plant.clone()
     })

@@ -41,6 +41,7 @@ mod progress;
 mod properties;
 mod recovery;
 mod robust;
+mod robust_design;
 mod strings;
 mod theory;
 mod tracking;

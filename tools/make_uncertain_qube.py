@@ -114,6 +114,13 @@ def main():
         "A = " + rows(A0),
         "B = " + rows(B0),
         "W = " + rows(W),
+        "",
+        "# The two encoders, as plants/qube_servo2.toml (docs/qube-model.md: V from 2048 counts",
+        "# per revolution, (2 pi / 2048)^2 / 12 rad^2); no parameter moves C.",
+        'outputs = ["theta", "delta"]',
+        'output_units = ["rad", "rad"]',
+        "C = " + rows(np.eye(2, 4)),
+        "V = " + rows((2 * np.pi / 2048) ** 2 / 12 * np.eye(2)),
     ]
     for (name, key, r), (Ai, Bi) in zip(PARAMS, sens):
         out += ["", "[[uncertain]]", f'name = "{name}"',
