@@ -396,3 +396,114 @@ fn reduced_gain_barely_moves_with_alpha() {
             && ngdctl::ngd::sdp::REDUCED_ALPHA_NOTE.contains("52 %")
     );
 }
+
+/// The table of docs/theory.md (g), "Does the step size quantify robustness?", is what its
+/// first command prints: ρ, disk margin and phase margin of every row, parsed from the page,
+/// against compare's metrics.csv (to the quoted digits), and the smallest certified λ over the
+/// uncertain box of the two ends of the α range from `ngdctl robust`.
+#[test]
+fn g_the_step_size_table_is_what_the_commands_print() {
+    let page =
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/theory.md")).unwrap();
+    let rows: &[(&str, &str)] = &[
+        ("NGD feasible α = 0.005", "ngd-alpha-0.005"),
+        ("NGD feasible α = 0.01", "ngd-alpha-0.01"),
+        ("NGD feasible α = 0.018", "ngd-alpha-0.018"),
+        ("NGD feasible α = 0.025", "ngd-alpha-0.025"),
+        ("NGD feasible α = 0.05", "ngd-alpha-0.05"),
+        ("NGD feasible α = 0.1", "ngd-alpha-0.1"),
+        ("LQR Q = 0.001 I, R = 100", "lqr-q0.001i-r100"),
+        ("LQR Q = I, R = 10", "lqr-q1i-r10"),
+        ("LQR Q = I, R = 1", "lqr-q1i-r1"),
+        ("LQR Q = I, R = 0.1", "lqr-q1i-r0.1"),
+        ("LQR Q = 5000 I, R = 0.001", "lqr-q5000i-r0.001"),
+    ];
+    let quoted = |label: &str| -> Vec<String> {
+        let line = page
+            .lines()
+            .find(|l| l.starts_with(&format!("| {label} |")))
+            .unwrap_or_else(|| panic!("docs/theory.md has no row {label}"));
+        line.split('|')
+            .map(|c| c.trim().to_string())
+            .filter(|c| !c.is_empty())
+            .collect()
+    };
+    let number = |cell: &str| -> f64 {
+        cell.trim_end_matches('°')
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "compare",
+        "--alpha",
+        "0.005,0.01,0.018,0.025,0.05,0.1",
+        "--lqr",
+        "Q=0.001I,R=100",
+        "--lqr",
+        "Q=I,R=10",
+        "--lqr",
+        "Q=I,R=1",
+        "--lqr",
+        "Q=I,R=0.1",
+        "--lqr",
+        "Q=5000I,R=0.001",
+        "--out",
+        "c",
+        "--steps",
+        "10",
+        "--quiet",
+    ];
+    let o = run_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let (h, csv) = read_csv_rows(&dir.path().join("c/metrics.csv"));
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    for (label, folder) in rows {
+        let q = quoted(label);
+        let row = csv
+            .iter()
+            .find(|r| r[0] == *folder)
+            .unwrap_or_else(|| panic!("{folder}"));
+        for (cell, column) in [(1, "spectral_radius"), (2, "disk_margin"), (4, "phase_margin_deg")] {
+            let (doc, got): (f64, f64) = (number(&q[cell]), row[col(column)].parse().unwrap());
+            // Half a unit of the last digit the page quotes.
+            let digits = q[cell].trim_end_matches('°').split('.').nth(1).map_or(0, str::len) as i32;
+            let tol = 0.5 * 10f64.powi(-digits) * (1.0 + 1e-9);
+            assert!((doc - got).abs() <= tol, "{label} {column}: page {doc}, command {got}");
+        }
+    }
+    let unc = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("plants/qube_servo2_uncertain.toml");
+    let o = run_in(
+        dir.path(),
+        &[
+            "robust",
+            unc.to_str().unwrap(),
+            "--alpha",
+            "0.005,0.1",
+            "--lqr",
+            "Q=I,R=1",
+            "--samples",
+            "10",
+            "--format",
+            "json",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o).1);
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (i, label) in ["NGD feasible α = 0.005", "NGD feasible α = 0.1", "LQR Q = I, R = 1"]
+        .iter()
+        .enumerate()
+    {
+        let doc = number(&quoted(label)[7]);
+        let got = s["controllers"][i]["smallest_certified_lambda"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{}", s["controllers"][i]));
+        // The bisection's last certified step moves with the BLAS (tests/robust.rs): 2e-5.
+        assert!((doc - got).abs() <= 2e-5, "{label}: page {doc}, command {got}");
+    }
+}
