@@ -16,6 +16,9 @@
 //!   gain; [`ngd::min_lambda`] bisects on λ; [`ngd::sweep`] maps designs over an α grid.
 //! - [`riccati::dare`] solves the DARE for the stabilizing P and the LQR gain (the baseline).
 //! - [`sim::simulate`] gives the noise-free trajectory from x0; [`metrics`] summarises it.
+//! - [`controller::Realisation`] is the whole output-feedback controller (Kalman estimator,
+//!   integrator, gain) from [y; r] to u; [`closed_loop::simulate`] runs it on the plant with
+//!   saturation and seeded noise, against the references of [`reference`].
 //! - [`report`] holds the typed JSON documents; [`export`] writes CSV, JSON and SVG files
 //!   into an output folder atomically.
 //!
@@ -33,7 +36,9 @@
 
 pub mod c2d;
 pub mod cli;
+pub mod closed_loop;
 pub mod controllability;
+pub mod controller;
 pub mod error;
 pub mod export;
 pub mod format;
@@ -45,6 +50,7 @@ pub mod margins;
 pub mod metrics;
 pub mod ngd;
 pub mod plant;
+pub mod reference;
 pub mod report;
 pub mod riccati;
 pub mod robust;

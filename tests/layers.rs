@@ -9,8 +9,8 @@ use std::path::Path;
 const LAYERS: &[&[&str]] = &[
     &["error", "format", "grid", "linalg"],
     &["c2d", "plant", "controllability", "limits", "uncertainty"],
-    &["ngd", "riccati", "weights", "lqr", "kalman"],
-    &["sim", "metrics", "margins", "robust"],
+    &["ngd", "riccati", "weights", "lqr", "kalman", "controller"],
+    &["sim", "metrics", "margins", "robust", "closed_loop", "reference"],
     &["report"],
     &["export"],
     &["cli"],
@@ -29,6 +29,8 @@ const MATHEMATICS: &[&str] = &[
     "linalg",
     "controllability",
     "c2d",
+    "controller",
+    "closed_loop",
 ];
 
 /// The command modules of `cli`, which name only the shared ones (mod, options, outputs…).

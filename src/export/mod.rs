@@ -13,6 +13,7 @@
 //! file is always whole, from one run or the other; and two processes writing the same
 //! folder at once leave one run's result, never a mix.
 
+pub mod c_code;
 pub mod csv;
 pub mod json;
 pub mod lock;

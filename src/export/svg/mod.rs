@@ -30,11 +30,13 @@ mod legend;
 mod panels;
 mod price;
 mod sweep;
+mod tracking;
 mod trajectories;
 
 pub use eigenvalues::eigenvalue_map;
 pub use price::price_figure;
 pub use sweep::sweep_figure;
+pub use tracking::{tracking_figure, TrackedMeta};
 pub use trajectories::trajectory_figure;
 
 use axis::*;
