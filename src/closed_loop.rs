@@ -42,7 +42,7 @@ pub struct Run {
     pub states: DMatrix<f64>,
     /// x̂ used by u[k] (x̂[k|k] current form, x̂[k|k−1] predictor form), (N + 1)×n.
     pub estimates: DMatrix<f64>,
-    /// ξ[k], (N + 1)×t.
+    /// ξ[k], (N + 1)×t with integral action, (N + 1)×0 without.
     pub integrators: DMatrix<f64>,
     /// y[k] measured (with v and D sat(u)), (N + 1)×p.
     pub measured: DMatrix<f64>,
@@ -61,6 +61,7 @@ pub struct Run {
 pub fn simulate(plant: &Plant, ctrl: &Realisation, r: &DMatrix<f64>, seed: Option<u64>) -> Result<Run> {
     let meas = crate::kalman::measurement(plant)?;
     let (n, m, p, t) = (plant.n(), plant.m(), meas.p(), ctrl.tracked.len());
+    let ti = ctrl.order() - n;
     let rows = r.nrows();
     let mut noise = match seed {
         Some(s) => Some((
@@ -74,7 +75,7 @@ pub fn simulate(plant: &Plant, ctrl: &Realisation, r: &DMatrix<f64>, seed: Optio
         sample_time: plant.sample_time,
         states: DMatrix::zeros(rows, n),
         estimates: DMatrix::zeros(rows, n),
-        integrators: DMatrix::zeros(rows, t),
+        integrators: DMatrix::zeros(rows, ti),
         measured: DMatrix::zeros(rows, p),
         reference: r.clone(),
         commanded: DMatrix::zeros(rows, m),
@@ -107,7 +108,7 @@ pub fn simulate(plant: &Plant, ctrl: &Realisation, r: &DMatrix<f64>, seed: Optio
         };
         run.states.row_mut(k).copy_from(&x.transpose());
         run.estimates.row_mut(k).copy_from(&ctrl.estimate(&q, &y).transpose());
-        run.integrators.row_mut(k).copy_from(&q.rows(ctrl.n, t).transpose());
+        run.integrators.row_mut(k).copy_from(&q.rows(ctrl.n, ti).transpose());
         run.measured.row_mut(k).copy_from(&y.transpose());
         run.commanded.row_mut(k).copy_from(&s.commanded.transpose());
         run.applied.row_mut(k).copy_from(&s.applied.transpose());

@@ -4,8 +4,8 @@
 //! q[k+1] = A_c q[k] + B_c [y[k]; r[k]] + E_c (sat(u[k]) − u[k]),
 //! u[k]   = C_c q[k] + D_c [y[k]; r[k]],
 //!
-//! with the controller state q = [x̂[k|k−1]; ξ[k]] (the a-priori estimate, n entries, then one
-//! integrator per tracked output), y the p measured outputs and r the t references of the
+//! with the controller state q = [x̂[k|k−1]; ξ[k]] (the a-priori estimate, n entries, then,
+//! with integral action, one integrator per tracked output; without it q = x̂[k|k−1]), y the p measured outputs and r the t references of the
 //! tracked outputs y_t = S y (S selects rows of y). The gains follow MATLAB's `lqi`:
 //! ξ[k+1] = ξ[k] + Ts (r[k] − y_t[k]) and u = K_x x̂ + K_i ξ + N̄ r (N̄: feedforward, zero or
 //! absent with an integrator). Policy sign u = K x (MATLAB's `dlqr`/`lqi` return −K).
@@ -132,11 +132,12 @@ impl Realisation {
         let meas = crate::kalman::measurement(plant)?;
         check(plant, meas, k_x, tracking, form)?;
         let (n, m, p, t) = (plant.n(), plant.m(), meas.p(), tracking.len());
+        // One integrator per tracked output with integral action, none without.
+        let ti = if tracking.integral.is_some() { t } else { 0 };
         let ts = plant.sample_time;
-        let zero = || DMatrix::zeros(m, t);
-        let k_i = tracking.integral.clone().unwrap_or_else(zero);
-        let n_bar = tracking.feedforward.clone().unwrap_or_else(zero);
-        let select = DMatrix::from_fn(t, p, |i, j| if tracking.outputs[i] == j { 1.0 } else { 0.0 });
+        let k_i = tracking.integral.clone().unwrap_or_else(|| DMatrix::zeros(m, 0));
+        let n_bar = tracking.feedforward.clone().unwrap_or_else(|| DMatrix::zeros(m, t));
+        let select = DMatrix::from_fn(ti, p, |i, j| if tracking.outputs[i] == j { 1.0 } else { 0.0 });
         let (a_x, b_y, c_x, d_y, drive, est_q, est_y) = match form {
             EstimatorForm::Current => {
                 let mm = &kalman.current_gain;
@@ -168,23 +169,24 @@ impl Realisation {
                 )
             }
         };
-        let mut a = DMatrix::identity(n + t, n + t);
+        let mut a = DMatrix::identity(n + ti, n + ti);
         a.view_mut((0, 0), (n, n)).copy_from(&a_x);
-        a.view_mut((0, n), (n, t)).copy_from(&(&drive * &k_i));
-        let mut b = DMatrix::zeros(n + t, p + t);
+        a.view_mut((0, n), (n, ti)).copy_from(&(&drive * &k_i));
+        let mut b = DMatrix::zeros(n + ti, p + t);
         b.view_mut((0, 0), (n, p)).copy_from(&b_y);
         b.view_mut((0, p), (n, t)).copy_from(&(&drive * &n_bar));
-        b.view_mut((n, 0), (t, p)).copy_from(&(-ts * &select));
-        b.view_mut((n, p), (t, t)).copy_from(&(DMatrix::identity(t, t) * ts));
-        let mut c = DMatrix::zeros(m, n + t);
+        b.view_mut((n, 0), (ti, p)).copy_from(&(-ts * &select));
+        b.view_mut((n, p), (ti, ti))
+            .copy_from(&(DMatrix::identity(ti, ti) * ts));
+        let mut c = DMatrix::zeros(m, n + ti);
         c.view_mut((0, 0), (m, n)).copy_from(&c_x);
-        c.view_mut((0, n), (m, t)).copy_from(&k_i);
+        c.view_mut((0, n), (m, ti)).copy_from(&k_i);
         let mut d = DMatrix::zeros(m, p + t);
         d.view_mut((0, 0), (m, p)).copy_from(&d_y);
         d.view_mut((0, p), (m, t)).copy_from(&n_bar);
-        let mut e = DMatrix::zeros(n + t, m);
+        let mut e = DMatrix::zeros(n + ti, m);
         e.view_mut((0, 0), (n, m)).copy_from(&drive);
-        let mut estimate_q = DMatrix::zeros(n, n + t);
+        let mut estimate_q = DMatrix::zeros(n, n + ti);
         estimate_q.view_mut((0, 0), (n, n)).copy_from(&est_q);
         Ok(Realisation {
             form,
@@ -203,7 +205,7 @@ impl Realisation {
         })
     }
 
-    /// Dimension of q, n + t.
+    /// Dimension of q: n, plus t with integral action.
     pub fn order(&self) -> usize {
         self.a.nrows()
     }
@@ -237,6 +239,49 @@ impl Realisation {
     pub fn estimate(&self, q: &DVector<f64>, y: &DVector<f64>) -> DVector<f64> {
         &self.estimate_q * q + &self.estimate_y * y
     }
+}
+
+/// The unsaturated closed loop of `plant` and `ctrl`, state [x; q]: with u = D_y C x + C_c q
+/// (+ r terms; D_y D = 0 in both forms) and y = C x + D u,
+/// A_cl = [[A + B D_y C, B C_c], [B_y (C + D D_y C), A_c + B_y D C_c]], B_y, D_y the y columns
+/// of B_c, D_c. Its eigenvalues are the loop's poles while no input saturates.
+pub fn closed_loop_matrix(plant: &Plant, ctrl: &Realisation) -> Result<DMatrix<f64>> {
+    let meas = crate::kalman::measurement(plant)?;
+    let (n, nq, p) = (plant.n(), ctrl.order(), ctrl.p);
+    let d_y = ctrl.d.columns(0, p).into_owned();
+    let b_y = ctrl.b.columns(0, p).into_owned();
+    let y_of_x = &meas.c + &meas.d * &d_y * &meas.c;
+    let mut a = DMatrix::zeros(n + nq, n + nq);
+    a.view_mut((0, 0), (n, n))
+        .copy_from(&(&plant.a + &plant.b * &d_y * &meas.c));
+    a.view_mut((0, n), (n, nq)).copy_from(&(&plant.b * &ctrl.c));
+    a.view_mut((n, 0), (nq, n)).copy_from(&(&b_y * y_of_x));
+    a.view_mut((n, n), (nq, nq))
+        .copy_from(&(&ctrl.a + &b_y * &meas.d * &ctrl.c));
+    Ok(a)
+}
+
+/// The state-feedback loop the gains were designed for (MATLAB `lqi`'s augmented plant
+/// under u = K_x x + K_i ξ): [[A + B K_x, B K_i], [−Ts (C_t + D_t K_x), I − Ts D_t K_i]];
+/// by the separation principle the poles of [`closed_loop_matrix`] are its eigenvalues and
+/// the estimator poles eig(A − L_p C).
+pub fn state_feedback_matrix(plant: &Plant, k_x: &DMatrix<f64>, tracking: &Tracking) -> Result<DMatrix<f64>> {
+    let meas = crate::kalman::measurement(plant)?;
+    let (n, m, t) = (plant.n(), plant.m(), tracking.len());
+    let k_i = match &tracking.integral {
+        Some(k) => k.clone(),
+        None => return Ok(&plant.a + &plant.b * k_x),
+    };
+    let ct = DMatrix::from_fn(t, n, |i, j| meas.c[(tracking.outputs[i], j)]);
+    let dt = DMatrix::from_fn(t, m, |i, j| meas.d[(tracking.outputs[i], j)]);
+    let ts = plant.sample_time;
+    let mut a = DMatrix::identity(n + t, n + t);
+    a.view_mut((0, 0), (n, n)).copy_from(&(&plant.a + &plant.b * k_x));
+    a.view_mut((0, n), (n, t)).copy_from(&(&plant.b * &k_i));
+    a.view_mut((n, 0), (t, n)).copy_from(&(-ts * (&ct + &dt * k_x)));
+    a.view_mut((n, n), (t, t))
+        .copy_from(&(DMatrix::identity(t, t) - ts * &dt * &k_i));
+    Ok(a)
 }
 
 /// Σ_j m[i, j] v[j], summed left to right (the order the C code uses).

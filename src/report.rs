@@ -1303,3 +1303,146 @@ pub struct KalmanReport<'a> {
 
 /// KalmanReport's `forms`.
 pub const KALMAN_FORMS: &str = "predictor: xhat[k+1|k] = A xhat[k|k-1] + B u[k] + L_p (y[k] - C xhat[k|k-1] - D u[k]); current: xhat[k|k] = xhat[k|k-1] + M (y[k] - C xhat[k|k-1] - D u[k]), xhat[k+1|k] = A xhat[k|k] + B u[k]; L_p = A M";
+
+/// A named signal with its unit (a row of the controller's inputs, outputs or state).
+#[derive(Debug, Clone, Serialize)]
+pub struct SignalReport {
+    /// The name (`theta`, `r_theta`, `xhat_theta`, `xi_theta`).
+    pub name: String,
+    /// Its unit (empty when the plant file gives none).
+    pub unit: String,
+}
+
+/// controller.json (and `realisation` in `ngdctl controller`'s summary.json): the whole
+/// discrete controller from [y; r] to u, as the lab engineer loads it (docs/outputs.md,
+/// "ngdctl controller").
+#[derive(Debug, Clone, Serialize)]
+pub struct RealisationReport<'a> {
+    /// Ts in seconds: the controller runs once per sample.
+    pub sample_time: f64,
+    /// The policy sign, [`SIGN_CONVENTION`].
+    pub sign_convention: &'static str,
+    /// `current` (x̂[k|k], MATLAB `kalman`'s M) or `predictor` (x̂[k|k−1], python-control `dlqe`'s L).
+    pub estimator: &'static str,
+    /// The equations, in words ([`REALISATION_EQUATIONS`]).
+    pub equations: &'static str,
+    /// The state q in order: the estimate x̂[k|k−1] per plant state, then one integrator per tracked output.
+    pub state: Vec<SignalReport>,
+    /// The controller's inputs in order: the measured outputs y, then the references r.
+    pub inputs: Vec<SignalReport>,
+    /// The controller's outputs u (the plant's inputs).
+    pub outputs: Vec<SignalReport>,
+    /// ū per input: u is clamped to [−ū, ū] (null: unlimited).
+    pub u_max: &'a [f64],
+    /// A_c.
+    #[serde(rename = "A_c", serialize_with = "rows")]
+    pub a: &'a DMatrix<f64>,
+    /// B_c (columns: y, then r).
+    #[serde(rename = "B_c", serialize_with = "rows")]
+    pub b: &'a DMatrix<f64>,
+    /// C_c.
+    #[serde(rename = "C_c", serialize_with = "rows")]
+    pub c: &'a DMatrix<f64>,
+    /// D_c.
+    #[serde(rename = "D_c", serialize_with = "rows")]
+    pub d: &'a DMatrix<f64>,
+    /// E_c: q[k+1] gets E_c (sat(u) − u), the estimator fed the applied input.
+    #[serde(rename = "E_c", serialize_with = "rows")]
+    pub e: &'a DMatrix<f64>,
+    /// K_x (m×n): u = K_x x̂ + ….
+    #[serde(serialize_with = "rows")]
+    pub gain: &'a DMatrix<f64>,
+    /// K_i (m×t), null without integral action.
+    pub integral_gain: Option<Vec<Vec<f64>>>,
+    /// N̄ (m×t), the reference feedforward; null without.
+    pub feedforward: Option<Vec<Vec<f64>>>,
+    /// The Kalman gain used: M (current form) or L_p (predictor form), n×p.
+    #[serde(serialize_with = "rows")]
+    pub estimator_gain: &'a DMatrix<f64>,
+    /// Poles of plant and controller together, unsaturated (eig of A_cl, descending modulus).
+    pub closed_loop_poles: Vec<Eigenvalue>,
+    /// The separation principle's poles: the state-feedback loop's, then the estimator's.
+    pub separation_poles: Vec<Eigenvalue>,
+    /// The C99 files that implement it.
+    pub c_files: [&'static str; 2],
+}
+
+/// RealisationReport's `equations`.
+pub const REALISATION_EQUATIONS: &str = "u[k] = C_c q[k] + D_c [y[k]; r[k]]; u_applied = clamp(u[k], -u_max, u_max); q[k+1] = A_c q[k] + B_c [y[k]; r[k]] + E_c (u_applied - u[k]); q[0] = 0; the integrators xi[k+1] = xi[k] + Ts (r[k] - y_t[k]) are not clamped";
+
+/// What the closed-loop run achieved (docs/outputs.md, "ngdctl controller").
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackingReport {
+    /// The tracked outputs, in the order of the other lists.
+    pub outputs: Vec<String>,
+    /// RMS of y_t − r over every sample, per tracked output (its unit; y_t noise-free).
+    pub error_rms: Vec<f64>,
+    /// max |y_t − r|, per tracked output.
+    pub error_max: Vec<f64>,
+    /// The largest overshoot over the reference's steps, a fraction of the step (null: no step).
+    pub overshoot: Vec<Option<f64>>,
+    /// The longest 2 % settling time over the steps, seconds (null: a step not settled before the next or the end).
+    pub settling_time: Vec<Option<f64>>,
+    /// max |u_i| commanded, per input.
+    pub peak_commanded: Vec<f64>,
+    /// max |u_i| applied (after saturation), per input.
+    pub peak_applied: Vec<f64>,
+    /// Fraction of samples at which some input saturated (|u_i| > ū_i).
+    pub saturated_fraction: f64,
+}
+
+impl From<&crate::closed_loop::Tracking> for TrackingReport {
+    fn from(t: &crate::closed_loop::Tracking) -> Self {
+        TrackingReport {
+            outputs: Vec::new(),
+            error_rms: t.error_rms.clone(),
+            error_max: t.error_max.clone(),
+            overshoot: t.overshoot.clone(),
+            settling_time: t.settling_time.clone(),
+            peak_commanded: t.peak_commanded.clone(),
+            peak_applied: t.peak_applied.clone(),
+            saturated_fraction: t.saturated_fraction,
+        }
+    }
+}
+
+/// How `ngdctl controller` simulated the loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoopSimReport {
+    /// N: samples k = 0..=N.
+    pub steps: usize,
+    /// N·Ts, seconds.
+    pub duration: f64,
+    /// The noise seed, null when noise-free (`--no-noise`).
+    pub seed: Option<u64>,
+    /// The generator ([`CLOSED_LOOP_NOISE`]).
+    pub noise: &'static str,
+    /// The `--reference` values, one per tracked output.
+    pub references: Vec<String>,
+    /// What the saturation means for the guarantees ([`SATURATION_NOTE`]).
+    pub saturation: &'static str,
+}
+
+/// ClosedLoopSimReport's `noise`.
+pub const CLOSED_LOOP_NOISE: &str = "ChaCha8Rng::seed_from_u64(seed); per sample k: p standard normals for v[k], then n for w[k] (rand_distr::StandardNormal); v = L_V z, w = L_W z (Cholesky factors of V, W); x[0] = the plant's x0, q[0] = 0";
+
+/// ClosedLoopSimReport's `saturation`.
+pub const SATURATION_NOTE: &str = "the input is clamped to the plant's input limits; the saturation is a nonlinearity that the LMI guarantees (state feedback, no estimation error) do not cover when the estimate errs";
+
+/// summary.json of `ngdctl controller`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerRunReport<'a> {
+    /// Version and command.
+    #[serde(flatten)]
+    pub envelope: Envelope,
+    /// The plant.
+    pub plant: PlantReport<'a>,
+    /// The state-feedback design the controller is built on: `ngd-alpha-…` or `lqr-…`.
+    pub design: String,
+    /// The realisation (the content of controller.json).
+    pub realisation: RealisationReport<'a>,
+    /// The simulation.
+    pub simulation: ClosedLoopSimReport,
+    /// Its metrics.
+    pub tracking: TrackingReport,
+}

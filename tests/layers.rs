@@ -38,6 +38,7 @@ const COMMANDS: &[&str] = &[
     "certify",
     "compare",
     "completions",
+    "controller",
     "design",
     "kalman",
     "lqr",

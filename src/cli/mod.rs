@@ -4,6 +4,8 @@
 mod certify;
 mod compare;
 mod completions;
+mod controller;
+mod controller_results;
 mod design;
 mod kalman;
 mod limit_args;
@@ -59,6 +61,11 @@ pub enum Command {
         after_help = "Examples:\n  ngdctl kalman\n  ngdctl kalman plants/qube_servo2.toml --out results/kalman --format json\n\nThe plant file needs C and V (docs/plant-format.md). python-control's dlqe returns the predictor gain L_p; MATLAB's dlqe the current-estimator gain M = P C' (C P C' + V)^-1, L_p = A M.\nExit codes: 3 plant file without C or with a bad C, D, V; 4 (A, C) not detectable."
     )]
     Kalman(kalman::KalmanArgs),
+    /// The whole controller (Kalman estimator + reference feedforward + gain) as a realisation and C99 code, simulated with saturation and noise.
+    #[command(
+        after_help = "Examples:\n  ngdctl controller --alpha 0.018 --u-max 10 --reference square:theta,amplitude=30deg,period=2s --duration 4\n  ngdctl controller --lqr Q=I,R=1 --estimator predictor --no-noise --plot\n  ngdctl controller plants/qube_servo2.toml --alpha 0.018 --reference @reference.csv --seed 7\n\nWrites controller_{a,b,c,d,e}.csv, controller.json, ngdctl_controller.h/.c and closed_loop.csv. Sign: u = K x.\nExit codes: 2 bad --reference or options, 3 plant file without C or V, 4 not stabilizable or not detectable."
+    )]
+    Controller(controller::ControllerArgs),
     /// NGD for each alpha and LQR for each spec on one plant: folders, metrics.csv, trajectories.csv.
     #[command(
         after_help = "Examples:\n  ngdctl compare\n  ngdctl compare --lqr Q=I,R=1\n  ngdctl compare plants/qube_servo2.toml --alpha 0.01,0.02 --lqr Q=I,R=1 --lqr Q=5000I,R=0.001 --cost Q=diag(1,1,0,0),R=0.01\n  ngdctl compare --noise --seed 1 --runs 50 --steps 2000 --out results/compare\n  ngdctl compare --u-max 2          # which controllers keep |u| <= 2 V from x0\n\nDefaults: alpha in {0.01, 0.018, 0.025} and the LQR pairs (Q=0.001I,R=100), (Q=I,R=1), (Q=5000I,R=0.001), as in the paper."
@@ -194,6 +201,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Design(args) => design::run(args),
         Command::Lqr(args) => lqr::run(args),
         Command::Kalman(args) => kalman::run(args),
+        Command::Controller(args) => controller::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Robust(args) => robust::run(args),
