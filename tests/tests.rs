@@ -20,6 +20,7 @@ mod cli_lqr;
 mod cli_plant;
 mod cli_sweep;
 mod concurrency;
+mod controller;
 mod corpus;
 mod dare_indefinite;
 mod darex;

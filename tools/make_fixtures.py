@@ -6,10 +6,10 @@ Usage (from the repository root):
     pip install -r tools/requirements.txt
     python3 tools/make_fixtures.py [--outdir tests/fixtures]
 
-Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives,dare_indefinite,margins,kalman}.json
+Writes tests/fixtures/{ngd_qube,dare,dlyap,c2d,darex,limits,objectives,dare_indefinite,margins,kalman,controller}.json
 (`--only darex` for darex.json, `--only limits` for limits.json, `--only objectives` for
 objectives.json, `--only random_plants` for random_plants.json, `--only dare_indefinite` for
-dare_indefinite.json, `--only margins` for margins.json, `--only kalman` for kalman.json).  The output is
+dare_indefinite.json, `--only margins` for margins.json, `--only kalman` for kalman.json, `--only controller` for controller.json).  The output is
 deterministic (seeded numpy RNG, no timings or timestamps stored): running
 the script twice with the same package versions gives byte-identical files.
 
@@ -2081,14 +2081,118 @@ def print_kalman(cases):
               f"dP={c['rel_diff_P_python_control_vs_scipy']:.1e} observable={c['observable']}")
 
 
+def controller_recursion(A, B, C, D, K, Ki, Nbar, L, M, Ts, tracked, form, u_max, Y, R):
+    """The controller's defining equations run sample by sample (not its realisation): the
+    estimator (current form x_c = x_m + M (y - C x_m), x_m+ = A x_c + B sat(u); predictor
+    x_m+ = A x_m + B sat(u) + L (y - C x_m - D sat(u))), the integrators xi+ = xi + Ts (r - y_t)
+    and u = K x_hat + Ki xi + Nbar r (u = K x convention), from x_m = 0, xi = 0."""
+    n = A.shape[0]
+    xm = np.zeros(n)
+    xi = np.zeros(len(tracked)) if Ki is not None else np.zeros(0)
+    U, US = [], []
+    for y, r in zip(Y, R):
+        xhat = xm + M @ (y - C @ xm) if form == "current" else xm
+        u = K @ xhat
+        if Ki is not None:
+            u = u + Ki @ xi
+        if Nbar is not None:
+            u = u + Nbar @ r
+        us = np.clip(u, -u_max, u_max)
+        if form == "current":
+            xm = A @ xhat + B @ us
+        else:
+            xm = A @ xm + B @ us + L @ (y - C @ xm - D @ us)
+        if Ki is not None:
+            xi = xi + Ts * (r - y[tracked])
+        U.append(u)
+        US.append(us)
+    return np.array(U), np.array(US)
+
+
+def make_controller(outdir):
+    import control
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "..", "plants", "qube_servo2.toml")
+    qube = load_plant_toml(path)
+    A, B, W = qube["A"], qube["B"], qube["W"]
+    C, V = load_measurement_toml(path)
+    n, m = B.shape
+    p = C.shape[0]
+    Ts = 0.01
+    rng = np.random.default_rng(SEED + 37)
+    K_lqr, _, _ = control.dlqr(A, B, np.eye(n), np.eye(m))
+    K = -np.asarray(K_lqr)  # u = K x
+    # Integral action on theta (MATLAB lqi): z = [x; xi], xi+ = xi + Ts (r - theta).
+    Ct = C[[0], :]
+    Aa = np.block([[A, np.zeros((n, 1))], [-Ts * Ct, np.eye(1)]])
+    Ba = np.vstack([B, np.zeros((1, m))])
+    Kz_lqr, _, _ = control.dlqr(Aa, Ba, np.diag([1.0, 1.0, 0.1, 0.1, 10.0]), np.eye(m))
+    Kz = -np.asarray(Kz_lqr)
+    Kx_i, Ki = Kz[:, :n], Kz[:, n:]
+    cases = []
+    for name, form, Dm, gain, integral, ff, u_max in [
+        ("lqr_current_feedforward", "current", np.zeros((p, m)), K, None, True, np.inf),
+        ("lqr_predictor_feedforward_saturated", "predictor", np.zeros((p, m)), K, None, True, 0.5),
+        ("lqi_current_integral_saturated", "current", np.zeros((p, m)), Kx_i, Ki, False, 0.5),
+        ("lqi_predictor_integral_D", "predictor", np.array([[0.05], [0.0]]), Kx_i, Ki, False, np.inf),
+    ]:
+        L, P, E = control.dlqe(A, np.eye(n), C, W, V)
+        L = np.asarray(L)
+        S = C @ P @ C.T + V
+        M = np.linalg.solve(S, C @ P).T
+        tracked = [0]
+        Nbar = None
+        if ff:
+            dc = C @ np.linalg.solve(np.eye(n) - A - B @ gain, B) + Dm
+            Nbar = np.linalg.inv(dc[tracked, :])
+        steps = 60
+        Y = rng.standard_normal((steps, p)) * 0.05
+        R = rng.standard_normal((steps, 1)) * 0.3
+        U, US = controller_recursion(A, B, C, Dm, gain, integral, Nbar, L, M, Ts, tracked, form, u_max, Y, R)
+        # Separation principle: the designed state-feedback loop and the estimator.
+        if integral is None:
+            sf = np.linalg.eigvals(A + B @ gain)
+        else:
+            Dt = Dm[tracked, :]
+            sf = np.linalg.eigvals(np.block([[A + B @ gain, B @ integral],
+                                             [-Ts * (Ct + Dt @ gain), np.eye(1) - Ts * Dt @ integral]]))
+        est = np.asarray(E)
+        poles = np.concatenate([sf, est])
+        cases.append({
+            "name": name, "form": form, "D": mat(Dm), "K_x": mat(gain),
+            "K_i": None if integral is None else mat(integral),
+            "N_bar": None if Nbar is None else mat(Nbar), "tracked": tracked,
+            "u_max": None if not np.isfinite(u_max) else float(u_max),
+            "L_python_control": mat(L), "M": mat(M),
+            "Y": mat(Y), "R": mat(R), "u_commanded": mat(U), "u_applied": mat(US),
+            "saturated_samples": int(np.sum(np.abs(U) > u_max)),
+            "separation_poles": eig_json(poles),
+        })
+    gen = generator_info(
+        "The whole controller on the bundled QUBE plant (A, B, W, C, V from plants/qube_servo2.toml): gains by "
+        "python-control dlqr (u = K x: K = -K_dlqr), the integral action on theta by dlqr on MATLAB lqi's augmented "
+        "plant [[A, 0], [-Ts C_t, 1]], [[B], [0]] with Q = diag(1, 1, 0.1, 0.1, 10), R = 1; the Kalman gains by "
+        "python-control dlqe(A, I, C, W, V) (L) and M = P C^T (C P C^T + V)^-1; N_bar = [C_t (I - A - B K)^-1 B + D_t]^-1. "
+        "u_commanded/u_applied: the defining equations run sample by sample (controller_recursion) on seeded "
+        "random y (sd 0.05) and r (sd 0.3), from zero state; separation_poles: eig of the state-feedback loop, then "
+        "dlqe's E.", SEED + 37)
+    write_json(os.path.join(outdir, "controller.json"), {"generator": gen, "cases": cases})
+    return cases
+
+
+def print_controller(cases):
+    for c in cases:
+        print(f"  {c['name']:<38} saturated samples {c['saturated_samples']}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = os.path.dirname(os.path.abspath(__file__))
     ap.add_argument("--outdir", default=os.path.join(here, "..", "tests", "fixtures"))
     ap.add_argument("--only", choices=["random_plants", "darex", "limits", "objectives", "dare_indefinite", "margins",
-                                       "kalman"],
+                                       "kalman", "controller"],
                     help="write only this fixture (random_plants.json, darex.json, limits.json, "
-                         "objectives.json, dare_indefinite.json, margins.json or kalman.json)")
+                         "objectives.json, dare_indefinite.json, margins.json, kalman.json or controller.json)")
     args = ap.parse_args()
     outdir = os.path.normpath(args.outdir)
     os.makedirs(outdir, exist_ok=True)
@@ -2124,6 +2228,9 @@ def main():
     if args.only == "kalman":
         print_kalman(make_kalman(outdir))
         return 0
+    if args.only == "controller":
+        print_controller(make_controller(outdir))
+        return 0
 
     ngd = make_ngd(outdir)
     dare = make_dare(outdir, np.random.default_rng(SEED + 2))
@@ -2135,6 +2242,7 @@ def main():
     make_dare_indefinite(outdir, np.random.default_rng(SEED + 7))
     print_margins(make_margins(outdir))
     print_kalman(make_kalman(outdir))
+    print_controller(make_controller(outdir))
 
     print(f"wrote fixtures to {outdir}")
     print("NGD (Theorem 1, QUBE, lambda=0.99, sqrt(lambda)=%.6f):" % np.sqrt(0.99))
