@@ -1073,6 +1073,9 @@ pub struct CompareControllerReport<'a> {
     /// With limits only: how much of each limit the controller uses.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub limits: Option<&'a LimitUseReport>,
+    /// With `--reference` only: the whole controller's tracking in the loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<&'a TrackingReport>,
     /// With `--noise` only: the empirical covariance.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise: Option<CompareNoiseReport<'a>>,

@@ -3,6 +3,7 @@
 //! `metrics.csv`, `trajectories.csv` and `summary.json` in the compare folder. Everything is
 //! computed first and written only when every controller succeeded.
 
+use super::controller_results::{self as rigs, LoopOptions};
 use super::lqr_results::{self as lqr, LqrController, RiccatiArg};
 use super::ngd_results as design;
 use super::options::{self, Output};
@@ -16,8 +17,8 @@ use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::report::{
     CompareControllerKind, CompareControllerReport, CompareMetricsReport, CompareNoiseReport, CompareNoiseSetup,
-    CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, PricePoint, TrajectoryReport, WeightsReport,
-    NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
+    CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, PricePoint, TrackingReport, TrajectoryReport,
+    WeightsReport, NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
 };
 use crate::riccati::{LqrWeights, Method};
 use crate::sim::{self, Trajectory};
@@ -81,6 +82,8 @@ pub struct CompareArgs {
     pub solver: super::ngd_results::SolverArg,
     #[command(flatten)]
     pub limits: super::limit_args::LimitArgs,
+    #[command(flatten)]
+    pub closed_loop: super::controller_results::LoopArgs,
 }
 
 /// The controller behind a row.
@@ -101,6 +104,8 @@ struct Entry {
     limits: Option<LimitUseReport>,
     /// Stability margins at the plant input (metrics.csv's margin columns).
     margins: crate::margins::Margins,
+    /// With `--reference`: the whole controller (estimator + feedforward + K) in the loop.
+    rig: Option<TrackingReport>,
 }
 
 impl Entry {
@@ -146,6 +151,9 @@ struct CompareRun {
     noise: Option<NoiseOptions>,
     opts: ngd::DesignOptions,
     output: Output,
+    /// `--reference` (and `--estimator`, `--duration`): the whole-controller runs; None
+    /// without a reference.
+    closed_loop: Option<LoopOptions>,
 }
 
 impl CompareRun {
@@ -189,7 +197,20 @@ impl CompareRun {
         };
         let opts = options::design_options(args.solver, None, false, output.progress, objective);
         let lqr_optimum = ngd::objective::lqr_optimum(&plant, &cost).ok();
+        let closed_loop = match args.closed_loop.reference.is_empty() {
+            true if args.closed_loop.duration.is_some() => {
+                return Err(Error::Usage(
+                    "--duration: applies to the --reference runs; give --reference".into(),
+                ))
+            }
+            true => None,
+            false => {
+                crate::kalman::measurement(&plant)?;
+                Some(args.closed_loop.check(&plant, output.steps)?)
+            }
+        };
         Ok(CompareRun {
+            closed_loop,
             lqr_optimum,
             plant,
             params,
@@ -434,7 +455,13 @@ fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entr
     let noise = noise
         .map(|o| metrics::empirical_covariance(&plant.a, &plant.b, k, &plant.w, o))
         .transpose()?;
+    let seed = run.noise.map(|o| o.seed);
+    let rig = match &run.closed_loop {
+        Some(opts) => Some(rigs::tracking_report(plant, &rigs::rig(plant, k, opts, seed)?)),
+        None => None,
+    };
     Ok(Entry {
+        rig,
         label,
         margins: outputs::margins(plant, k),
         controller,
@@ -450,7 +477,11 @@ fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entr
 fn metrics_table(plant: &Plant, entries: &[Entry], lqr_optimum: Option<f64>) -> (Vec<String>, Vec<Vec<String>>) {
     let noisy = entries.iter().any(|e| e.noise.is_some());
     let rows = entries.iter().map(|e| metrics_row(e, noisy, lqr_optimum)).collect();
-    (metrics_header(plant, noisy), rows)
+    let mut header = metrics_header(plant, noisy);
+    if let Some(t) = entries.first().and_then(|e| e.rig.as_ref()) {
+        header.extend(tracking_header(plant, t));
+    }
+    (header, rows)
 }
 
 /// The columns of metrics.csv: the noise columns with `--noise`, the limit columns with
@@ -563,6 +594,52 @@ fn metrics_row(e: &Entry, noisy: bool, lqr_optimum: Option<f64>) -> Vec<String> 
             r.push(format::optional(l.noise_fraction_outside));
         }
     }
+    if let Some(t) = &e.rig {
+        r.extend(tracking_cells(t));
+    }
+    r
+}
+
+/// The `--reference` columns of metrics.csv: per tracked output o `tracking_error_rms_o`,
+/// `tracking_error_max_o`, `overshoot_o`, `tracking_settling_time_o`; per input
+/// `peak_commanded_u`, `peak_applied_u`; then `saturated_fraction`.
+fn tracking_header(plant: &Plant, t: &TrackingReport) -> Vec<String> {
+    let mut h = Vec::new();
+    for o in &t.outputs {
+        h.extend(
+            [
+                "tracking_error_rms",
+                "tracking_error_max",
+                "overshoot",
+                "tracking_settling_time",
+            ]
+            .map(|c| format!("{c}_{o}")),
+        );
+    }
+    for u in &plant.inputs {
+        h.extend(["peak_commanded", "peak_applied"].map(|c| format!("{c}_{u}")));
+    }
+    h.push("saturated_fraction".into());
+    h
+}
+
+/// One controller's cells under [`tracking_header`] (`inf`: not settled, empty: no step).
+fn tracking_cells(t: &TrackingReport) -> Vec<String> {
+    let mut r = Vec::new();
+    for j in 0..t.outputs.len() {
+        r.push(format::shortest(t.error_rms[j]));
+        r.push(format::shortest(t.error_max[j]));
+        r.push(format::optional(t.overshoot[j]));
+        r.push(match (t.overshoot[j], t.settling_time[j]) {
+            (None, _) => String::new(),
+            (Some(_), s) => s.map_or("inf".into(), format::shortest),
+        });
+    }
+    for (c, a) in t.peak_commanded.iter().zip(&t.peak_applied) {
+        r.push(format::shortest(*c));
+        r.push(format::shortest(*a));
+    }
+    r.push(format::shortest(t.saturated_fraction));
     r
 }
 
@@ -637,6 +714,7 @@ fn controller_report(e: &Entry, lqr_optimum: Option<f64>) -> CompareControllerRe
             },
         },
         limits: e.limits.as_ref(),
+        tracking: e.rig.as_ref(),
         noise: e.noise.as_ref().map(|n| CompareNoiseReport {
             trace_cov_empirical: n.trace,
             trace_cov_expected: n.expected_trace,
@@ -758,6 +836,7 @@ fn text_rows(run: &CompareRun, entries: &[Entry], horizon: f64) -> Vec<TextRow> 
         ));
     }
     limit_rows(plant, entries, &mut rows);
+    tracking_rows(plant, entries, &mut rows);
     rows.push((
         "control energy sum |u|^2".into(),
         col(&|e| format::sig(e.metrics.control_energy)),
@@ -873,4 +952,46 @@ fn limit_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
             entries.iter().map(|e| cell(e, &|l| l.noise_fraction_outside)).collect(),
         ));
     }
+}
+
+/// With `--reference`: the whole controller's tracking error, overshoot, peak input and
+/// saturated fraction, one row each.
+fn tracking_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
+    let Some(first) = entries.first().and_then(|e| e.rig.as_ref()) else {
+        return;
+    };
+    let col = |f: &dyn Fn(&TrackingReport) -> String| {
+        entries
+            .iter()
+            .map(|e| e.rig.as_ref().map_or("-".into(), f))
+            .collect::<Vec<_>>()
+    };
+    for (j, o) in first.outputs.iter().enumerate() {
+        rows.push((
+            format!("reference {o}: tracking error RMS"),
+            col(&|t| format::sig(t.error_rms[j])),
+        ));
+        rows.push((
+            format!("reference {o}: tracking error max"),
+            col(&|t| format::sig(t.error_max[j])),
+        ));
+        rows.push((
+            format!("reference {o}: overshoot [%]"),
+            col(&|t| t.overshoot[j].map_or("-".into(), |x| format::sig(100.0 * x))),
+        ));
+        rows.push((
+            format!("reference {o}: 2% settling [s]"),
+            col(&|t| t.settling_time[j].map_or("not settled".into(), format::sig_trim)),
+        ));
+    }
+    for (i, u) in plant.inputs.iter().enumerate() {
+        rows.push((
+            format!("reference run: peak commanded |{u}|{}", unit(&plant.input_units[i])),
+            col(&|t| format::sig(t.peak_commanded[i])),
+        ));
+    }
+    rows.push((
+        "reference run: saturated samples [%]".into(),
+        col(&|t| format::sig(100.0 * t.saturated_fraction)),
+    ));
 }
