@@ -130,7 +130,7 @@ pub fn run(args: ControllerArgs) -> Result<()> {
     fs.add_marker(&mut summary);
     let dir = output.dir_or_default(&plant, &format!("controller-{label}"));
     outputs::commit(&output, &[(dir.clone(), &fs)])?;
-    outputs::print(&output, &summary, || text(&plant, &label, &rig, &tracking, &dir))
+    outputs::print(&output, &summary, || text(&plant, &label, &rig, &tracking, seed, &dir))
 }
 
 /// The design's folder label and gain K (u = K x).
@@ -156,16 +156,18 @@ fn text(
     label: &str,
     rig: &results::Rig,
     t: &crate::report::TrackingReport,
+    seed: Option<u64>,
     dir: &std::path::Path,
 ) -> String {
     let r = &rig.realisation;
     let mut s = format!(
-        "controller: {} on {label} ({}), {} estimator, Ts = {} s; state q = [xhat; xi] ({} entries), inputs [y; r] ({} + {}), outputs u ({})\n",
+        "controller: {} on {label} ({}), {} estimator, Ts = {} s; state q ({} entries: the estimate{}), inputs [y; r] ({} + {}), outputs u ({})\n",
         plant.name,
         plant.origin,
         r.form.name(),
         plant.sample_time,
         r.order(),
+        if r.order() > r.n { ", then the integrators" } else { "" },
         r.p,
         r.tracked.len(),
         plant.m()
@@ -202,6 +204,13 @@ fn text(
     s += &format!(
         "  saturated at {} % of the samples\n",
         sig(100.0 * t.saturated_fraction)
+    );
+    s += &format!(
+        "  {}\n",
+        match seed {
+            Some(seed) => format!("noise: w ~ N(0, W), v ~ N(0, V) from seed {seed}"),
+            None => "noise-free (--no-noise)".into(),
+        }
     );
     s += &format!("wrote {}\n", dir.display());
     s
