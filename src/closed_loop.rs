@@ -121,8 +121,8 @@ pub fn simulate(plant: &Plant, ctrl: &Realisation, r: &DMatrix<f64>, seed: Optio
     Ok(run)
 }
 
-/// What a run achieved on each tracked output, and on the inputs.
-#[derive(Debug, Clone, PartialEq)]
+/// What a run achieved on each tracked output, and on the inputs (`tracking` in the reports).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Tracking {
     /// Per tracked output: RMS of y_t − r over every sample (output unit).
     pub error_rms: Vec<f64>,

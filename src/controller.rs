@@ -355,7 +355,7 @@ pub fn feedforward(plant: &Plant, k: &DMatrix<f64>, outputs: &[usize]) -> Result
         .ok_or_else(|| Error::Numerical("feedforward: I - A - B K is singular (a closed-loop pole at 1)".into()))?;
     let dc = &meas.c * x + &meas.d;
     let g = DMatrix::from_fn(m, m, |i, j| dc[(outputs[i], j)]);
-    g.clone().try_inverse().filter(|inv| crate::linalg::all_finite(inv)).ok_or_else(|| {
+    g.clone().try_inverse().filter(crate::linalg::all_finite).ok_or_else(|| {
         Error::Usage("--reference: the DC gain from u to the tracked outputs is singular (a zero at z = 1); no feedforward tracks them".into())
     })
 }

@@ -1376,37 +1376,11 @@ pub const REALISATION_EQUATIONS: &str = "u[k] = C_c q[k] + D_c [y[k]; r[k]]; u_a
 /// What the closed-loop run achieved (docs/outputs.md, "ngdctl controller").
 #[derive(Debug, Clone, Serialize)]
 pub struct TrackingReport {
-    /// The tracked outputs, in the order of the other lists.
+    /// The tracked outputs, in the order of the per-output lists.
     pub outputs: Vec<String>,
-    /// RMS of y_t − r over every sample, per tracked output (its unit; y_t noise-free).
-    pub error_rms: Vec<f64>,
-    /// max |y_t − r|, per tracked output.
-    pub error_max: Vec<f64>,
-    /// The largest overshoot over the reference's steps, a fraction of the step (null: no step).
-    pub overshoot: Vec<Option<f64>>,
-    /// The longest 2 % settling time over the steps, seconds (null: a step not settled before the next or the end).
-    pub settling_time: Vec<Option<f64>>,
-    /// max |u_i| commanded, per input.
-    pub peak_commanded: Vec<f64>,
-    /// max |u_i| applied (after saturation), per input.
-    pub peak_applied: Vec<f64>,
-    /// Fraction of samples at which some input saturated (|u_i| > ū_i).
-    pub saturated_fraction: f64,
-}
-
-impl From<&crate::closed_loop::Tracking> for TrackingReport {
-    fn from(t: &crate::closed_loop::Tracking) -> Self {
-        TrackingReport {
-            outputs: Vec::new(),
-            error_rms: t.error_rms.clone(),
-            error_max: t.error_max.clone(),
-            overshoot: t.overshoot.clone(),
-            settling_time: t.settling_time.clone(),
-            peak_commanded: t.peak_commanded.clone(),
-            peak_applied: t.peak_applied.clone(),
-            saturated_fraction: t.saturated_fraction,
-        }
-    }
+    /// The metrics ([`crate::closed_loop::Tracking`]: errors, overshoot, settling, peaks, saturation).
+    #[serde(flatten)]
+    pub metrics: crate::closed_loop::Tracking,
 }
 
 /// How `ngdctl controller` simulated the loop.

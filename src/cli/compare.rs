@@ -627,19 +627,19 @@ fn tracking_header(plant: &Plant, t: &TrackingReport) -> Vec<String> {
 fn tracking_cells(t: &TrackingReport) -> Vec<String> {
     let mut r = Vec::new();
     for j in 0..t.outputs.len() {
-        r.push(format::shortest(t.error_rms[j]));
-        r.push(format::shortest(t.error_max[j]));
-        r.push(format::optional(t.overshoot[j]));
-        r.push(match (t.overshoot[j], t.settling_time[j]) {
+        r.push(format::shortest(t.metrics.error_rms[j]));
+        r.push(format::shortest(t.metrics.error_max[j]));
+        r.push(format::optional(t.metrics.overshoot[j]));
+        r.push(match (t.metrics.overshoot[j], t.metrics.settling_time[j]) {
             (None, _) => String::new(),
             (Some(_), s) => s.map_or("inf".into(), format::shortest),
         });
     }
-    for (c, a) in t.peak_commanded.iter().zip(&t.peak_applied) {
+    for (c, a) in t.metrics.peak_commanded.iter().zip(&t.metrics.peak_applied) {
         r.push(format::shortest(*c));
         r.push(format::shortest(*a));
     }
-    r.push(format::shortest(t.saturated_fraction));
+    r.push(format::shortest(t.metrics.saturated_fraction));
     r
 }
 
@@ -991,29 +991,29 @@ fn tracking_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
     for (j, o) in first.outputs.iter().enumerate() {
         rows.push((
             format!("reference {o}: tracking error RMS"),
-            col(&|t| format::sig(t.error_rms[j])),
+            col(&|t| format::sig(t.metrics.error_rms[j])),
         ));
         rows.push((
             format!("reference {o}: tracking error max"),
-            col(&|t| format::sig(t.error_max[j])),
+            col(&|t| format::sig(t.metrics.error_max[j])),
         ));
         rows.push((
             format!("reference {o}: overshoot [%]"),
-            col(&|t| t.overshoot[j].map_or("-".into(), |x| format::sig(100.0 * x))),
+            col(&|t| t.metrics.overshoot[j].map_or("-".into(), |x| format::sig(100.0 * x))),
         ));
         rows.push((
             format!("reference {o}: 2% settling [s]"),
-            col(&|t| t.settling_time[j].map_or("not settled".into(), format::sig_trim)),
+            col(&|t| t.metrics.settling_time[j].map_or("not settled".into(), format::sig_trim)),
         ));
     }
     for (i, u) in plant.inputs.iter().enumerate() {
         rows.push((
             format!("reference run: peak commanded |{u}|{}", unit(&plant.input_units[i])),
-            col(&|t| format::sig(t.peak_commanded[i])),
+            col(&|t| format::sig(t.metrics.peak_commanded[i])),
         ));
     }
     rows.push((
         "reference run: saturated samples [%]".into(),
-        col(&|t| format::sig(100.0 * t.saturated_fraction)),
+        col(&|t| format::sig(100.0 * t.metrics.saturated_fraction)),
     ));
 }

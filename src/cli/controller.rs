@@ -187,23 +187,23 @@ fn text(
         );
         s += &format!(
             "  {name}: tracking error RMS {}{unit}, max {}{unit}; overshoot {}; settling (2 %) {}\n",
-            sig(t.error_rms[j]),
-            sig(t.error_max[j]),
-            t.overshoot[j].map_or("none (no step)".into(), |o| format!("{} %", sig(100.0 * o))),
-            t.settling_time[j].map_or("not settled".into(), |x| format!("{} s", sig(x))),
+            sig(t.metrics.error_rms[j]),
+            sig(t.metrics.error_max[j]),
+            t.metrics.overshoot[j].map_or("none (no step)".into(), |o| format!("{} %", sig(100.0 * o))),
+            t.metrics.settling_time[j].map_or("not settled".into(), |x| format!("{} s", sig(x))),
         );
     }
     for (i, name) in plant.inputs.iter().enumerate() {
         s += &format!(
             "  {name}: peak commanded {}{u}, applied {}{u}\n",
-            sig(t.peak_commanded[i]),
-            sig(t.peak_applied[i]),
+            sig(t.metrics.peak_commanded[i]),
+            sig(t.metrics.peak_applied[i]),
             u = outputs::unit_suffix(&plant.input_units[i])
         );
     }
     s += &format!(
         "  saturated at {} % of the samples\n",
-        sig(100.0 * t.saturated_fraction)
+        sig(100.0 * t.metrics.saturated_fraction)
     );
     s += &format!(
         "  {}\n",

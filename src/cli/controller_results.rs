@@ -251,9 +251,10 @@ pub const C_SOURCE: &str = "ngdctl_controller.c";
 /// The metrics as reported, with the tracked outputs' names.
 pub fn tracking_report(plant: &Plant, rig: &Rig) -> TrackingReport {
     let meas = plant.measurement.as_ref().expect("rig has C");
-    let mut t = TrackingReport::from(&rig.metrics);
-    t.outputs = rig.reference.outputs.iter().map(|&i| meas.outputs[i].clone()).collect();
-    t
+    TrackingReport {
+        outputs: rig.reference.outputs.iter().map(|&i| meas.outputs[i].clone()).collect(),
+        metrics: rig.metrics.clone(),
+    }
 }
 
 /// Adds the controller's files to `fs`: controller_{a,b,c,d,e}.csv, controller.json, the C
