@@ -471,3 +471,44 @@ fn without_finite_limits_there_are_no_limit_lines() {
     assert!(!out.contains("stroke-dasharray"));
     assert!(!texts(&doc).iter().any(|s| s == "limit"));
 }
+
+#[test]
+fn tracking_figure_draws_the_reference_the_estimate_and_the_limits() {
+    use ngdctl::controller::{self, EstimatorForm, Realisation, Tracking};
+    let mut p = bundled();
+    p.limits.inputs = vec![1.0];
+    let (_, k) = designs(&p).remove(1);
+    let kal = ngdctl::kalman::design(&p).unwrap();
+    let tracking = Tracking {
+        outputs: vec![0],
+        integral: None,
+        feedforward: Some(controller::feedforward(&p, &k, &[0]).unwrap()),
+    };
+    let r = Realisation::new(&p, &kal, &k, &tracking, EstimatorForm::Current).unwrap();
+    let refs = DMatrix::from_fn(301, 1, |i, _| if i < 150 { 0.5 } else { -0.5 });
+    let run = ngdctl::closed_loop::simulate(&p, &r, &refs, Some(1)).unwrap();
+    let names = vec!["theta".to_string()];
+    let units = vec!["rad".to_string()];
+    let tm = svg::TrackedMeta {
+        names: &names,
+        units: &units,
+    };
+    let out = svg::tracking_figure(&PlantMeta::from(&p), tm, &run, None);
+    save("tracking", &out);
+    let doc = parse(&out);
+    // Panels: theta tracked, 4 states, 1 input; each series also has its legend sample.
+    assert_eq!(
+        stroked(&doc, &svg::series_color(0, 2)),
+        6 + 1,
+        "true outputs, states, applied input"
+    );
+    assert_eq!(
+        stroked(&doc, &svg::series_color(1, 2)),
+        4 + 1 + 1,
+        "estimates and the command"
+    );
+    let t = texts(&doc);
+    for label in ["reference", "input limit", "estimate; commanded input"] {
+        assert!(t.iter().any(|s| s == label), "{label} in {t:?}");
+    }
+}
