@@ -337,29 +337,6 @@ fn check(plant: &Plant, meas: &Measurement, k_x: &DMatrix<f64>, tr: &Tracking, f
     Ok(())
 }
 
-/// N̄ = [S (C (I − A − B K)⁻¹ B + D)]⁻¹ restricted to the tracked outputs (t = m): the static
-/// feedforward that makes the unit DC gain from r to y_t under u = K x + N̄ r. A singular DC
-/// gain (a zero at z = 1, or t ≠ m) is a usage error.
-pub fn feedforward(plant: &Plant, k: &DMatrix<f64>, outputs: &[usize]) -> Result<DMatrix<f64>> {
-    let meas = crate::kalman::measurement(plant)?;
-    let (n, m) = (plant.n(), plant.m());
-    if outputs.len() != m {
-        return Err(Error::Usage(format!(
-            "--reference: a feedforward N_bar needs as many tracked outputs as inputs (m = {m}), got {}",
-            outputs.len()
-        )));
-    }
-    let lu = (DMatrix::identity(n, n) - &plant.a - &plant.b * k).lu();
-    let x = lu
-        .solve(&plant.b)
-        .ok_or_else(|| Error::Numerical("feedforward: I - A - B K is singular (a closed-loop pole at 1)".into()))?;
-    let dc = &meas.c * x + &meas.d;
-    let g = DMatrix::from_fn(m, m, |i, j| dc[(outputs[i], j)]);
-    g.clone().try_inverse().filter(crate::linalg::all_finite).ok_or_else(|| {
-        Error::Usage("--reference: the DC gain from u to the tracked outputs is singular (a zero at z = 1); no feedforward tracks them".into())
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

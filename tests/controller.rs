@@ -113,7 +113,8 @@ fn feedforward_matches_the_dc_gain_inverse() {
     let fx = fixture("controller.json");
     let c = &fx["cases"][0];
     let plant = plant_of(c);
-    let nbar = controller::feedforward(&plant, &mat(&c["K_x"]), &[0]).unwrap();
+    let t = ngdctl::tracking::tracking(&plant, &[0], false).unwrap();
+    let nbar = ngdctl::tracking::feedforward(&plant.a, &plant.b, &mat(&c["K_x"]), &t, "t").unwrap();
     assert!(rel(&nbar, &mat(&c["N_bar"])) <= 1e-12, "{nbar} vs {}", c["N_bar"]);
 }
 
@@ -336,7 +337,7 @@ fn the_command_writes_the_realisation_the_c_files_and_the_run() {
     assert_eq!(doc["inputs"][2]["name"], "r_theta");
     // Noise-free, the 30° step on theta is tracked: the error decays below 2 % of the step
     // (the α = 0.018 design's slowest pole is 0.994, so this takes seconds).
-    let settle = s["tracking"]["settling_time"][0].as_f64().unwrap();
+    let settle = s["reference_run"]["settling_time"][0].as_f64().unwrap();
     assert!(settle > 1.0 && settle < 20.0, "{settle}");
     let (h, rows) = read_csv_rows(&dir.join("closed_loop.csv"));
     let last = rows.last().unwrap();
@@ -461,4 +462,49 @@ fn bad_references_and_plants_are_one_line_errors() {
         "--alpha",
     );
     assert!(!dir.join("out").exists(), "nothing written");
+}
+
+#[test]
+fn track_adds_integrators_that_remove_the_steady_state_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        "controller",
+        "--lqr",
+        "Q=I,R=1",
+        "--track",
+        "theta",
+        "--reference",
+        "step:theta,amplitude=0.2",
+        "--duration",
+        "20",
+        "--no-noise",
+        "--out",
+        "t",
+        "-q",
+    ];
+    let o = run_in(tmp.path(), &args);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("t/controller.json")).unwrap()).unwrap();
+    assert_eq!(doc["state"][4]["name"], "xi_theta");
+    assert!(doc["feedforward"].is_null() && doc["integral_gain"].is_array());
+    let (h, rows) = read_csv_rows(&tmp.path().join("t/closed_loop.csv"));
+    let th: f64 = rows.last().unwrap()[h.iter().position(|x| x == "theta").unwrap()]
+        .parse()
+        .unwrap();
+    assert!((th - 0.2).abs() <= 1e-4, "theta(20 s) = {th}");
+    assert_clean_failure(
+        tmp.path(),
+        &[
+            "controller",
+            "--lqr",
+            "Q=I,R=1",
+            "--track",
+            "theta",
+            "--reference",
+            "step:delta,amplitude=0.1",
+        ],
+        2,
+        "--track theta needs one reference for each tracked output, got references for [delta]",
+    );
 }

@@ -44,3 +44,4 @@ mod recovery;
 mod robust;
 mod strings;
 mod theory;
+mod tracking;

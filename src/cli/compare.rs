@@ -17,8 +17,8 @@ use crate::ngd::{self, NgdDesign, NgdParams};
 use crate::plant::Plant;
 use crate::report::{
     CompareControllerKind, CompareControllerReport, CompareMetricsReport, CompareNoiseReport, CompareNoiseSetup,
-    CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, PricePoint, TrackingReport, TrajectoryReport,
-    WeightsReport, NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
+    CompareReport, Envelope, LimitUseReport, LimitsReport, PlantReport, PricePoint, ReferenceRunReport,
+    TrajectoryReport, WeightsReport, NOISE_ESTIMATOR, NOISE_GENERATOR, SIGN_CONVENTION,
 };
 use crate::riccati::{LqrWeights, Method};
 use crate::sim::{self, Trajectory};
@@ -84,6 +84,8 @@ pub struct CompareArgs {
     pub limits: super::limit_args::LimitArgs,
     #[command(flatten)]
     pub closed_loop: super::controller_results::LoopArgs,
+    #[command(flatten)]
+    pub track: super::track_args::TrackArgs,
 }
 
 /// The controller behind a row.
@@ -105,7 +107,7 @@ struct Entry {
     /// Stability margins at the plant input (metrics.csv's margin columns).
     margins: crate::margins::Margins,
     /// With `--reference`: the whole controller (estimator + feedforward + K) in the loop.
-    rig: Option<TrackingReport>,
+    rig: Option<ReferenceRunReport>,
 }
 
 impl Entry {
@@ -182,7 +184,7 @@ impl CompareRun {
         }
         // The plant before the specs: a spec's @FILE is read with them, and a missing plant
         // file is reported first (exit 3).
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), Some(&args.track))?;
         let specs = lqr::parse_specs(&raw)?;
         let cost_spec = weights::parse_weight_spec(&args.cost).map_err(design::cost_error)?;
         let cost = cost_spec.resolve(&plant).map_err(design::cost_error)?;
@@ -204,6 +206,11 @@ impl CompareRun {
                 ))
             }
             true => None,
+            false if plant.tracking.is_some() => {
+                return Err(Error::Usage(
+                    "--reference: not with --track or --feedforward in compare (ngdctl controller --track runs the integral action)".into(),
+                ))
+            }
             false => {
                 crate::kalman::measurement(&plant)?;
                 Some(args.closed_loop.check(&plant, output.steps)?)
@@ -231,7 +238,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let entries = controllers(&run)?;
     let curve = price_curve(&run)?;
     let root = run.output.dir_or_default(&run.plant, "compare");
-    let (sets, summary) = file_sets(&run, &entries, curve.as_deref(), &root);
+    let (sets, summary) = file_sets(&run, &entries, curve.as_deref(), &root)?;
     outputs::commit(
         &run.output,
         &sets.iter().map(|(d, fs)| (d.clone(), fs)).collect::<Vec<_>>(),
@@ -345,7 +352,7 @@ fn file_sets(
     entries: &[Entry],
     curve: Option<&[PricePoint]>,
     root: &Path,
-) -> (Vec<(PathBuf, FileSet)>, Value) {
+) -> Result<(Vec<(PathBuf, FileSet)>, Value)> {
     let plant = &run.plant;
     let mut sets: Vec<(PathBuf, FileSet)> = Vec::new();
     for e in entries {
@@ -354,7 +361,7 @@ fn file_sets(
             Controller::Lqr(c) => lqr::controller_result(plant, c),
         };
         result.command = "compare";
-        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output);
+        let (fs, _) = outputs::files(&result, &e.trajectory, &run.output)?;
         sets.push((root.join(&e.label), fs));
     }
     let (header, rows) = metrics_table(plant, entries, run.lqr_optimum);
@@ -385,7 +392,7 @@ fn file_sets(
     let mut summary = summary_json(run, entries, curve);
     top.add_marker(&mut summary);
     sets.push((root.to_path_buf(), top));
-    (sets, summary)
+    Ok((sets, summary))
 }
 
 /// The paper's Figure 2/3 layout: NGD designs, LQR designs, and all of them, each a stack
@@ -457,7 +464,7 @@ fn entry(run: &CompareRun, label: String, controller: Controller) -> Result<Entr
         .transpose()?;
     let seed = run.noise.map(|o| o.seed);
     let rig = match &run.closed_loop {
-        Some(opts) => Some(rigs::tracking_report(plant, &rigs::rig(plant, k, opts, seed)?)),
+        Some(opts) => Some(rigs::tracking_report(plant, &rigs::rig(plant, k, opts, seed, None)?)),
         None => None,
     };
     Ok(Entry {
@@ -603,7 +610,7 @@ fn metrics_row(e: &Entry, noisy: bool, lqr_optimum: Option<f64>) -> Vec<String> 
 /// The `--reference` columns of metrics.csv: per tracked output o `tracking_error_rms_o`,
 /// `tracking_error_max_o`, `overshoot_o`, `tracking_settling_time_o`; per input
 /// `peak_commanded_u`, `peak_applied_u`; then `saturated_fraction`.
-fn tracking_header(plant: &Plant, t: &TrackingReport) -> Vec<String> {
+fn tracking_header(plant: &Plant, t: &ReferenceRunReport) -> Vec<String> {
     let mut h = Vec::new();
     for o in &t.outputs {
         h.extend(
@@ -624,7 +631,7 @@ fn tracking_header(plant: &Plant, t: &TrackingReport) -> Vec<String> {
 }
 
 /// One controller's cells under [`tracking_header`] (`inf`: not settled, empty: no step).
-fn tracking_cells(t: &TrackingReport) -> Vec<String> {
+fn tracking_cells(t: &ReferenceRunReport) -> Vec<String> {
     let mut r = Vec::new();
     for j in 0..t.outputs.len() {
         r.push(format::shortest(t.metrics.error_rms[j]));
@@ -714,7 +721,7 @@ fn controller_report(e: &Entry, lqr_optimum: Option<f64>) -> CompareControllerRe
             },
         },
         limits: e.limits.as_ref(),
-        tracking: e.rig.as_ref(),
+        reference_run: e.rig.as_ref(),
         noise: e.noise.as_ref().map(|n| CompareNoiseReport {
             trace_cov_empirical: n.trace,
             trace_cov_expected: n.expected_trace,
@@ -982,7 +989,7 @@ fn tracking_rows(plant: &Plant, entries: &[Entry], rows: &mut Vec<TextRow>) {
     let Some(first) = entries.first().and_then(|e| e.rig.as_ref()) else {
         return;
     };
-    let col = |f: &dyn Fn(&TrackingReport) -> String| {
+    let col = |f: &dyn Fn(&ReferenceRunReport) -> String| {
         entries
             .iter()
             .map(|e| e.rig.as_ref().map_or("-".into(), f))

@@ -41,6 +41,11 @@ pub struct ControllerArgs {
     pub lqr: Option<String>,
     #[command(flatten)]
     pub closed_loop: LoopArgs,
+    /// Outputs with integral action (comma-separated names or 1-based indices): the gain is
+    /// designed on the augmented plant (as `design --track`; for --lqr the spec's Qi weights
+    /// the integrators), and each needs a --reference.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub track: Vec<String>,
     /// Seed of the process and measurement noise (ChaCha8).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -66,13 +71,15 @@ struct ControllerRun {
     plant: Plant,
     design: Design,
     loop_opts: LoopOptions,
+    /// `--track`: the outputs with integral action.
+    track: Option<Vec<usize>>,
     seed: Option<u64>,
     output: Output,
 }
 
 impl ControllerRun {
     fn from_args(args: ControllerArgs) -> Result<Self> {
-        let (plant, output) = options::load(args.common, Some(&args.limits))?;
+        let (plant, output) = options::load(args.common, Some(&args.limits), None)?;
         crate::kalman::measurement(&plant)?;
         let design = match (args.alpha, &args.lqr) {
             (Some(alpha), None) => {
@@ -87,7 +94,15 @@ impl ControllerRun {
             _ => return Err(Error::Usage("give exactly one of --alpha and --lqr".into())),
         };
         let loop_opts = args.closed_loop.check(&plant, output.steps)?;
+        let track = match args.track.is_empty() {
+            true => None,
+            false => Some(crate::tracking::resolve(&plant, &args.track).map_err(|e| match e {
+                Error::Usage(m) => Error::Usage(format!("--track {}: {m}", args.track.join(","))),
+                e => e,
+            })?),
+        };
         Ok(ControllerRun {
+            track,
             plant,
             design,
             loop_opts,
@@ -102,11 +117,24 @@ pub fn run(args: ControllerArgs) -> Result<()> {
         plant,
         design,
         loop_opts,
+        track,
         seed,
         output,
     } = ControllerRun::from_args(args)?;
-    let (label, k) = gain(&plant, design)?;
-    let rig = results::rig(&plant, &k, &loop_opts, seed)?;
+    let (label, k, integral) = match &track {
+        None => {
+            let (label, k) = gain(&plant, design)?;
+            (label, k, None)
+        }
+        Some(outputs) => {
+            let aug = crate::tracking::augment(&plant, outputs)?;
+            let (label, k_z) = gain(&aug, design)?;
+            let (k_x, k_i) = aug.tracking.as_ref().expect("augmented").split(&k_z);
+            let outputs = outputs.clone();
+            (label, k_x, Some(results::Integral { outputs, k_i }))
+        }
+    };
+    let rig = results::rig(&plant, &k, &loop_opts, seed, integral)?;
     let mut fs = FileSet::new();
     let doc = results::add_files(&mut fs, &plant, &rig, &k, &output)?;
     let realisation = results::realisation_report(&plant, &rig, &k)?;
@@ -124,7 +152,7 @@ pub fn run(args: ControllerArgs) -> Result<()> {
             references: rig.reference.specs.clone(),
             saturation: SATURATION_NOTE,
         },
-        tracking: tracking.clone(),
+        reference_run: tracking.clone(),
     });
     debug_assert_eq!(summary["realisation"], doc);
     fs.add_marker(&mut summary);
@@ -155,7 +183,7 @@ fn text(
     plant: &Plant,
     label: &str,
     rig: &results::Rig,
-    t: &crate::report::TrackingReport,
+    t: &crate::report::ReferenceRunReport,
     seed: Option<u64>,
     dir: &std::path::Path,
 ) -> String {

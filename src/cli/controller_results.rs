@@ -13,7 +13,7 @@ use crate::kalman::{self, Kalman};
 use crate::plant::Plant;
 use crate::reference::{self, Reference, Source};
 use crate::report::{
-    Eigenvalue, RealisationReport, SignalReport, TrackingReport, REALISATION_EQUATIONS, SIGN_CONVENTION,
+    Eigenvalue, RealisationReport, ReferenceRunReport, SignalReport, REALISATION_EQUATIONS, SIGN_CONVENTION,
 };
 use clap::{Args, ValueEnum};
 use nalgebra::DMatrix;
@@ -107,27 +107,54 @@ pub struct Rig {
     pub metrics: Tracking,
 }
 
-/// Builds and simulates the controller on K: the Kalman filter, the feedforward N̄ of the
-/// tracked outputs (until the integral-action design lands, references are followed by
-/// feedforward), the realisation, the run with noise from `seed` (None: noise-free).
-pub fn rig(plant: &Plant, k: &DMatrix<f64>, opts: &LoopOptions, seed: Option<u64>) -> Result<Rig> {
+/// Integral action the gain was designed with (`--track`): the tracked outputs (indices
+/// into y) and K_i.
+pub struct Integral {
+    /// The tracked outputs, in the order of K_i's columns.
+    pub outputs: Vec<usize>,
+    /// K_i (m×t).
+    pub k_i: DMatrix<f64>,
+}
+
+/// Builds and simulates the controller on K (K_x with `integral`): the Kalman filter, the
+/// reference path (the integrators of `integral`, whose outputs must be exactly those with a
+/// reference, else the feedforward N̄ of [`crate::tracking::feedforward`]), the realisation,
+/// the run with noise from `seed` (None: noise-free).
+pub fn rig(
+    plant: &Plant,
+    k: &DMatrix<f64>,
+    opts: &LoopOptions,
+    seed: Option<u64>,
+    integral: Option<Integral>,
+) -> Result<Rig> {
     let meas = kalman::measurement(plant)?;
     let kalman = kalman::design(plant)?;
-    let reference = reference::sample(
+    let mut reference = reference::sample(
         &opts.sources,
         &meas.outputs,
         &meas.output_units,
         opts.steps,
         plant.sample_time,
     )?;
-    let feedforward = match reference.outputs.is_empty() {
-        true => None,
-        false => Some(controller::feedforward(plant, k, &reference.outputs)?),
-    };
-    let tracking = controller::Tracking {
-        outputs: reference.outputs.clone(),
-        integral: None,
-        feedforward,
+    let tracking = match integral {
+        Some(Integral { outputs, k_i }) => {
+            reference = reorder(reference, &outputs, &meas.outputs)?;
+            controller::Tracking {
+                outputs,
+                integral: Some(k_i),
+                feedforward: None,
+            }
+        }
+        None if reference.outputs.is_empty() => controller::Tracking::default(),
+        None => {
+            let t = crate::tracking::tracking(plant, &reference.outputs, false)?;
+            let n_bar = crate::tracking::feedforward(&plant.a, &plant.b, k, &t, "--reference")?;
+            controller::Tracking {
+                outputs: reference.outputs.clone(),
+                integral: None,
+                feedforward: Some(n_bar),
+            }
+        }
     };
     let realisation = Realisation::new(plant, &kalman, k, &tracking, opts.form)?;
     let run = closed_loop::simulate(plant, &realisation, &reference.values, seed)?;
@@ -139,6 +166,31 @@ pub fn rig(plant: &Plant, k: &DMatrix<f64>, opts: &LoopOptions, seed: Option<u64
         reference,
         run,
         metrics,
+    })
+}
+
+/// The references in the order of the integrators' outputs; a tracked output without a
+/// reference, or a reference of an untracked output, is a usage error.
+fn reorder(r: Reference, outputs: &[usize], names: &[String]) -> Result<Reference> {
+    let list = |v: &[usize]| v.iter().map(|&i| names[i].as_str()).collect::<Vec<_>>().join(",");
+    let mut sorted = (r.outputs.clone(), outputs.to_vec());
+    sorted.0.sort_unstable();
+    sorted.1.sort_unstable();
+    if sorted.0 != sorted.1 {
+        return Err(Error::Usage(format!(
+            "--reference: --track {} needs one reference for each tracked output, got references for [{}]",
+            list(outputs),
+            list(&r.outputs)
+        )));
+    }
+    let cols: Vec<usize> = outputs
+        .iter()
+        .map(|o| r.outputs.iter().position(|x| x == o).unwrap_or(0))
+        .collect();
+    Ok(Reference {
+        values: DMatrix::from_fn(r.values.nrows(), cols.len(), |k, j| r.values[(k, cols[j])]),
+        specs: cols.iter().map(|&c| r.specs[c].clone()).collect(),
+        outputs: outputs.to_vec(),
     })
 }
 
@@ -249,9 +301,9 @@ pub const C_HEADER: &str = "ngdctl_controller.h";
 pub const C_SOURCE: &str = "ngdctl_controller.c";
 
 /// The metrics as reported, with the tracked outputs' names.
-pub fn tracking_report(plant: &Plant, rig: &Rig) -> TrackingReport {
+pub fn tracking_report(plant: &Plant, rig: &Rig) -> ReferenceRunReport {
     let meas = plant.measurement.as_ref().expect("rig has C");
-    TrackingReport {
+    ReferenceRunReport {
         outputs: rig.reference.outputs.iter().map(|&i| meas.outputs[i].clone()).collect(),
         metrics: rig.metrics.clone(),
     }

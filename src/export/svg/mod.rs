@@ -27,6 +27,7 @@ use std::str::FromStr;
 mod axis;
 mod eigenvalues;
 mod legend;
+mod nyquist;
 mod panels;
 mod price;
 mod sweep;
@@ -34,6 +35,7 @@ mod tracking;
 mod trajectories;
 
 pub use eigenvalues::eigenvalue_map;
+pub use nyquist::{nyquist_figure, NyquistLoop};
 pub use price::price_figure;
 pub use sweep::sweep_figure;
 pub use tracking::{tracking_figure, TrackedMeta};
