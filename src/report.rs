@@ -1364,7 +1364,7 @@ pub const KALMAN_FORMS: &str = "predictor: xhat[k+1|k] = A xhat[k|k-1] + B u[k] 
 /// A named signal with its unit (a row of the controller's inputs, outputs or state).
 #[derive(Debug, Clone, Serialize)]
 pub struct SignalReport {
-    /// The name (`theta`, `r_theta`, `xhat_theta`, `xi_theta`).
+    /// The name (`theta`, `r_theta`, `xhat_theta`, `int_e_theta`).
     pub name: String,
     /// Its unit (empty when the plant file gives none).
     pub unit: String,

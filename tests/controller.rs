@@ -486,7 +486,8 @@ fn track_adds_integrators_that_remove_the_steady_state_error() {
     assert!(o.status.success(), "{}", text(&o).1);
     let doc: Value =
         serde_json::from_str(&std::fs::read_to_string(tmp.path().join("t/controller.json")).unwrap()).unwrap();
-    assert_eq!(doc["state"][4]["name"], "xi_theta");
+    assert_eq!(doc["state"][4]["name"], "int_e_theta");
+    assert_eq!(doc["state"][4]["unit"], "rad·s");
     assert!(doc["feedforward"].is_null() && doc["integral_gain"].is_array());
     let (h, rows) = read_csv_rows(&tmp.path().join("t/closed_loop.csv"));
     let th: f64 = rows.last().unwrap()[h.iter().position(|x| x == "theta").unwrap()]

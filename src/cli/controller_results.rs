@@ -223,11 +223,11 @@ fn signals(plant: &Plant, rig: &Rig) -> Signals {
     state.extend(integrators.iter().map(|&i| {
         let unit = &meas.output_units[i];
         signal(
-            format!("xi_{}", meas.outputs[i]),
+            format!("int_e_{}", meas.outputs[i]),
             if unit.is_empty() {
                 "s".into()
             } else {
-                format!("{unit}*s")
+                format!("{unit}·s")
             },
         )
     }));
@@ -362,7 +362,7 @@ pub fn add_files(fs: &mut FileSet, plant: &Plant, rig: &Rig, k: &DMatrix<f64>, o
 }
 
 /// closed_loop.csv: `k, t`, the true state, the estimate (`xhat_…`), the integrators
-/// (`xi_…`), the measured outputs (`y_…`), the references (`r_…`), the commanded (`u_cmd_…`)
+/// (`int_e_…`, named as `tracking::Tracking::integrator_names`), the measured outputs (`y_…`), the references (`r_…`), the commanded (`u_cmd_…`)
 /// and applied (`u_…`) inputs; every number round-trip exact.
 fn closed_loop_csv(plant: &Plant, rig: &Rig, s: &Signals) -> String {
     let run = &rig.run;
