@@ -31,12 +31,14 @@ mod nyquist;
 mod panels;
 mod price;
 mod sweep;
+mod tracking;
 mod trajectories;
 
 pub use eigenvalues::eigenvalue_map;
 pub use nyquist::{nyquist_figure, NyquistLoop};
 pub use price::price_figure;
 pub use sweep::sweep_figure;
+pub use tracking::{tracking_figure, TrackedMeta};
 pub use trajectories::trajectory_figure;
 
 use axis::*;
