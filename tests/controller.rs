@@ -508,4 +508,19 @@ fn track_adds_integrators_that_remove_the_steady_state_error() {
         2,
         "--track theta needs one reference for each tracked output, got references for [delta]",
     );
+    // With and without integral action they are two controllers: two default folders (the
+    // second run overwrote the first before).
+    for extra in [
+        &[][..],
+        &["--track", "theta", "--reference", "step:theta,amplitude=0.2"][..],
+    ] {
+        let mut a = vec!["controller", "--lqr", "Q=I,R=1", "--no-noise", "-q"];
+        a.extend_from_slice(extra);
+        let o = run_in(tmp.path(), &a);
+        assert!(o.status.success(), "{}", text(&o).1);
+    }
+    for folder in ["controller-lqr-q1i-r1", "controller-lqr-q1i-r1-track-theta"] {
+        let json = tmp.path().join("out/qube_servo2").join(folder).join("controller.json");
+        assert!(json.is_file(), "{}", json.display());
+    }
 }

@@ -156,7 +156,17 @@ pub fn run(args: ControllerArgs) -> Result<()> {
     });
     debug_assert_eq!(summary["realisation"], doc);
     fs.add_marker(&mut summary);
-    let dir = output.dir_or_default(&plant, &format!("controller-{label}"));
+    // With integral action the controller is another one: its own folder, named like the
+    // augmented plant of `design --track` (`…-track-<outputs>`).
+    let folder = match &track {
+        None => format!("controller-{label}"),
+        Some(outputs) => {
+            let names = &crate::kalman::measurement(&plant)?.outputs;
+            let tracked: Vec<&str> = outputs.iter().map(|&i| names[i].as_str()).collect();
+            format!("controller-{label}-track-{}", tracked.join("-"))
+        }
+    };
+    let dir = output.dir_or_default(&plant, &folder);
     outputs::commit(&output, &[(dir.clone(), &fs)])?;
     outputs::print(&output, &summary, || text(&plant, &label, &rig, &tracking, seed, &dir))
 }

@@ -74,6 +74,32 @@ pub fn augment(
     ts: f64,
     outputs: &[usize],
 ) -> Result<Plant> {
+    let plant = measured_plant(a, b, w, c, d, v, ts)?;
+    check_rows(&plant, outputs)?;
+    ngdctl::tracking::augment(&plant, outputs)
+}
+
+/// Every index of `outputs` (0-based) is a row of the plant's C, else a usage error.
+fn check_rows(plant: &Plant, outputs: &[usize]) -> Result<()> {
+    let p = plant.measurement.as_ref().map_or(0, |y| y.p());
+    match outputs.iter().find(|&&i| i >= p) {
+        Some(i) => Err(Error::Usage(format!(
+            "outputs: no row {i} of C (C has {p} rows; indices are 0-based)"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The plant (A, B, W, C, D, V) sampled at `ts`, validated as a plant file is.
+fn measured_plant(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    w: &Noise,
+    c: &DMatrix<f64>,
+    d: Option<&DMatrix<f64>>,
+    v: &Noise,
+    ts: f64,
+) -> Result<Plant> {
     let cov = |x: &Noise| match x {
         Noise::Matrix(m) => MatrixOrScalar::Matrix(rows(m)),
         Noise::Scalar(s) => MatrixOrScalar::Scalar(*s),
@@ -89,17 +115,75 @@ pub fn augment(
         v: Some(cov(v)),
         ..Default::default()
     };
-    let plant = plant::validate(spec, ARRAY_ORIGIN)?;
-    if let Some(i) = outputs
-        .iter()
-        .find(|&&i| i >= plant.measurement.as_ref().map_or(0, |y| y.p()))
-    {
-        return Err(Error::Usage(format!(
-            "outputs: no row {i} of C (C has {} rows; indices are 0-based)",
-            c.nrows()
-        )));
-    }
-    ngdctl::tracking::augment(&plant, outputs)
+    plant::validate(spec, ARRAY_ORIGIN)
+}
+
+/// The complete output-feedback controller (`ngdctl::controller::Realisation`) of the plant
+/// (A, B, W, C, D, V) at `ts` with the steady-state Kalman filter of `kalman::design`, in the
+/// estimator form `form` ("current" or "predictor"), saturating at `u_max` (None: unlimited):
+/// with `outputs` empty, u = K x̂; with K of m×(n + t) for the t rows `outputs`, integral
+/// action u = K_x x̂ + K_i ξ (K = [K_x, K_i], MATLAB lqi's integrator); with K of m×n and
+/// `outputs`, the feedforward u = K x̂ + N̄ r (`tracking::feedforward`).
+#[allow(clippy::too_many_arguments)]
+pub fn controller(
+    plant: (&DMatrix<f64>, &DMatrix<f64>, &Noise),
+    measurement: (&DMatrix<f64>, Option<&DMatrix<f64>>, &Noise),
+    ts: f64,
+    k: &DMatrix<f64>,
+    outputs: &[usize],
+    form: &str,
+    u_max: Option<Vec<f64>>,
+) -> Result<ngdctl::controller::Realisation> {
+    use ngdctl::controller::{EstimatorForm, Realisation, Tracking};
+    let (a, b, w) = plant;
+    let (c, d, v) = measurement;
+    let limits = LimitArgs {
+        u_max,
+        ..Default::default()
+    };
+    let plant = with_limits(measured_plant(a, b, w, c, d, v, ts)?, &limits)?;
+    check_rows(&plant, outputs)?;
+    let form = match form {
+        "current" => EstimatorForm::Current,
+        "predictor" => EstimatorForm::Predictor,
+        other => {
+            return Err(Error::Usage(format!(
+                "form: expected current or predictor, got {other:?}"
+            )))
+        }
+    };
+    let (n, m, t) = (plant.n(), plant.m(), outputs.len());
+    let (k_x, tracking) = match (k.shape(), t) {
+        (s, _) if s == (m, n) && t == 0 => (k.clone(), Tracking::default()),
+        (s, _) if s == (m, n) => {
+            let tr = ngdctl::tracking::tracking(&plant, outputs, false)?;
+            let n_bar = ngdctl::tracking::feedforward(&plant.a, &plant.b, k, &tr, "K")?;
+            let tracking = Tracking {
+                outputs: outputs.to_vec(),
+                integral: None,
+                feedforward: Some(n_bar),
+            };
+            (k.clone(), tracking)
+        }
+        (s, _) if s == (m, n + t) && t > 0 => {
+            let tracking = Tracking {
+                outputs: outputs.to_vec(),
+                integral: Some(k.columns(n, t).into_owned()),
+                feedforward: None,
+            };
+            (k.columns(0, n).into_owned(), tracking)
+        }
+        _ => {
+            return Err(Error::Usage(format!(
+                "K must be {m}x{n} (u = K x, or the feedforward with track) or {m}x{} (the augmented gain [K_x, K_i] of track), got {}x{}",
+                n + t,
+                k.nrows(),
+                k.ncols()
+            )))
+        }
+    };
+    let kalman = ngdctl::kalman::design(&plant)?;
+    Realisation::new(&plant, &kalman, &k_x, &tracking, form)
 }
 
 /// Input and state limits and initial states given to a call; `None` keeps the plant's.

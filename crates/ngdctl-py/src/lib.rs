@@ -1243,6 +1243,88 @@ fn dlqe<'py>(
     ))
 }
 
+/// The complete discrete output-feedback controller as a ``control.StateSpace``.
+///
+/// Kalman filter (the steady-state filter of ``dlqe``, current or predictor form) + optional
+/// integrators + the gain, from [y; r] to u, as ``ngdctl controller`` writes it
+/// (docs/controller.md): state q = [x̂; ξ], q[k+1] = A_c q + B_c [y; r], u = C_c q + D_c [y; r].
+/// The realisation is the linear controller; ``ngdctl controller``'s C code and simulation
+/// also saturate u at ``u_max`` and feed the estimator the saturated input.
+///
+/// Parameters
+/// ----------
+/// A, B, W : array_like
+///     The plant x[k+1] = A x + B u + w, w ~ N(0, W) (W: a matrix or a scalar s for s I).
+/// C, V : array_like
+///     Measured outputs y = C x + D u + v, v ~ N(0, V).
+/// Ts : float
+///     Sample time in seconds (the StateSpace's dt).
+/// K : array_like
+///     ngdctl's sign u = K x: shape (m, n); with ``track`` and shape (m, n + t) the augmented
+///     gain [K_x, K_i] of integral action on those outputs (``augment``'s plant, MATLAB
+///     ``lqi``'s integrator ξ[k+1] = ξ[k] + Ts (r − y_t)); with ``track`` and shape (m, n) the
+///     reference feedforward N̄ is added (u = K x̂ + N̄ r).
+/// D : array_like, optional
+///     Feedthrough (zero by default).
+/// track : list of int, optional
+///     Rows of C (0-based) that follow the reference r.
+/// form : {"current", "predictor"}, optional
+///     The estimator: x̂[k|k] from y[k] (MATLAB ``kalman``'s M, default) or x̂[k|k−1]
+///     (python-control ``dlqe``'s L).
+/// u_max : float or list, optional
+///     Input limits (kept in the realisation, not in its matrices).
+///
+/// Returns
+/// -------
+/// control.StateSpace
+///     Inputs [y; r], output u, dt = Ts.
+///
+/// Raises
+/// ------
+/// UsageError, PlantError, NotStabilizableError
+///     Shapes, an unknown form, the current form with D ≠ 0, (A, C) not detectable.
+#[pyfunction]
+#[pyo3(signature = (A, B, W, C, V, Ts, K, *, D=None, track=None, form="current", u_max=None))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn controller<'py>(
+    py: Python<'py>,
+    A: Bound<'py, PyAny>,
+    B: Bound<'py, PyAny>,
+    W: Bound<'py, PyAny>,
+    C: Bound<'py, PyAny>,
+    V: Bound<'py, PyAny>,
+    Ts: f64,
+    K: Bound<'py, PyAny>,
+    D: Option<Bound<'py, PyAny>>,
+    track: Option<Vec<usize>>,
+    form: &str,
+    u_max: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (a, b, c, k) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?, matrix("K", &K)?);
+    let (w, v) = (noise(&W)?, noise(&V)?);
+    let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
+    let u_max = u_max
+        .filter(|x| !x.is_none())
+        .map(|x| vector("u_max", &x))
+        .transpose()?;
+    let outputs = track.unwrap_or_default();
+    let form = form.to_string();
+    let r = errors::run(py, move || {
+        core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, u_max)
+    })?;
+    let control = py.import("control")?;
+    control.call_method1(
+        "ss",
+        (
+            array2(py, &r.a),
+            array2(py, &r.b),
+            array2(py, &r.c),
+            array2(py, &r.d),
+            Ts,
+        ),
+    )
+}
+
 /// Read and validate a plant file (``ngdctl plant check``'s rules).
 ///
 /// Parameters
@@ -1321,6 +1403,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(augment, m)?)?;
     m.add_function(wrap_pyfunction!(margins, m)?)?;
     m.add_function(wrap_pyfunction!(dlqe, m)?)?;
+    m.add_function(wrap_pyfunction!(controller, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
     m.add_class::<Plant>()?;
@@ -1344,6 +1427,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "augment",
         "margins",
         "dlqe",
+        "controller",
         "Design",
         "Plant",
         "SweepPoint",
