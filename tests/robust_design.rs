@@ -313,13 +313,7 @@ fn robust_tracking_design_contracts_at_every_corner() {
     for (a, b) in corners(&p) {
         let az = DMatrix::from_fn(5, 5, |i, j| match (i < 4, j < 4) {
             (true, true) => a[(i, j)],
-            (false, true) => {
-                if j == 0 {
-                    -ts
-                } else {
-                    0.0
-                }
-            }
+            (false, true) if j == 0 => -ts,
             (false, false) => 1.0,
             _ => 0.0,
         });
