@@ -120,7 +120,8 @@ fn measured_plant(
 
 /// The complete output-feedback controller (`ngdctl::controller::Realisation`) of the plant
 /// (A, B, W, C, D, V) at `ts` with the steady-state Kalman filter of `kalman::design`, in the
-/// estimator form `form` ("current" or "predictor"), saturating at `u_max` (None: unlimited):
+/// estimator form `form` ("current" or "predictor"), saturating at `limits.u_max` (None:
+/// unlimited; `limits.x0` the first initial state of a simulation):
 /// with `outputs` empty, u = K x̂; with K of m×(n + t) for the t rows `outputs`, integral
 /// action u = K_x x̂ + K_i ξ (K = [K_x, K_i], MATLAB lqi's integrator); with K of m×n and
 /// `outputs`, the feedforward u = K x̂ + N̄ r (`tracking::feedforward`).
@@ -132,16 +133,12 @@ pub fn controller(
     k: &DMatrix<f64>,
     outputs: &[usize],
     form: &str,
-    u_max: Option<Vec<f64>>,
-) -> Result<ngdctl::controller::Realisation> {
+    limits: &LimitArgs,
+) -> Result<(Plant, ngdctl::controller::Realisation)> {
     use ngdctl::controller::{EstimatorForm, Realisation, Tracking};
     let (a, b, w) = plant;
     let (c, d, v) = measurement;
-    let limits = LimitArgs {
-        u_max,
-        ..Default::default()
-    };
-    let plant = with_limits(measured_plant(a, b, w, c, d, v, ts)?, &limits)?;
+    let plant = with_limits(measured_plant(a, b, w, c, d, v, ts)?, limits)?;
     check_rows(&plant, outputs)?;
     let form = match form {
         "current" => EstimatorForm::Current,
@@ -183,7 +180,8 @@ pub fn controller(
         }
     };
     let kalman = ngdctl::kalman::design(&plant)?;
-    Realisation::new(&plant, &kalman, &k_x, &tracking, form)
+    let realisation = Realisation::new(&plant, &kalman, &k_x, &tracking, form)?;
+    Ok((plant, realisation))
 }
 
 /// Input and state limits and initial states given to a call; `None` keeps the plant's.
@@ -624,4 +622,24 @@ pub fn dlqe(
     check_symmetric("dlqe", "RN", rn)?;
     let w = g * qn * g.transpose();
     ngdctl::kalman::dlqe(a, &((&w + w.transpose()) * 0.5), c, rn, "dlqe")
+}
+
+/// `closed_loop::simulate` of `plant` under `ctrl` for the references `r` ((N + 1)×t) from the
+/// plant's first x0, with its metrics at the plant's input limits (`seed` None: noise-free).
+pub fn closed_loop(
+    plant: &Plant,
+    ctrl: &ngdctl::controller::Realisation,
+    r: &DMatrix<f64>,
+    seed: Option<u64>,
+) -> Result<(ngdctl::closed_loop::Run, ngdctl::closed_loop::Tracking)> {
+    if r.ncols() != ctrl.tracked.len() {
+        return Err(Error::Usage(format!(
+            "r: {} columns, expected one per tracked output ({})",
+            r.ncols(),
+            ctrl.tracked.len()
+        )));
+    }
+    let run = ngdctl::closed_loop::simulate(plant, ctrl, r, seed)?;
+    let metrics = ngdctl::closed_loop::tracking(&run, &plant.limits.inputs);
+    Ok((run, metrics))
 }

@@ -1303,14 +1303,17 @@ fn controller<'py>(
     let (a, b, c, k) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?, matrix("K", &K)?);
     let (w, v) = (noise(&W)?, noise(&V)?);
     let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
-    let u_max = u_max
-        .filter(|x| !x.is_none())
-        .map(|x| vector("u_max", &x))
-        .transpose()?;
+    let limits = core::LimitArgs {
+        u_max: u_max
+            .filter(|x| !x.is_none())
+            .map(|x| vector("u_max", &x))
+            .transpose()?,
+        ..Default::default()
+    };
     let outputs = track.unwrap_or_default();
     let form = form.to_string();
-    let r = errors::run(py, move || {
-        core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, u_max)
+    let (_, r) = errors::run(py, move || {
+        core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, &limits)
     })?;
     let control = py.import("control")?;
     control.call_method1(
@@ -1323,6 +1326,113 @@ fn controller<'py>(
             Ts,
         ),
     )
+}
+
+/// Simulate the whole output-feedback controller on the plant, as ``ngdctl controller`` does.
+///
+/// x[k+1] = A x + B sat(u) + w, y = C x + D sat(u) + v (w ~ N(0, W), v ~ N(0, V) from
+/// ``seed``; noise-free without one), the controller of ``controller`` (same arguments), the
+/// input saturated at ``u_max`` and the estimator fed the saturated input. The LMI
+/// guarantees cover the state-feedback loop only, not the estimate's error or saturation.
+///
+/// Parameters
+/// ----------
+/// A, B, W, C, V, Ts, K, D, track, form, u_max
+///     As for ``controller``.
+/// r : array_like, shape (N + 1, t) or (N + 1,) for t = 1
+///     The reference of each tracked output per sample (t = len(track)); without ``track``
+///     pass ``steps`` instead.
+/// steps : int, optional
+///     N, without a reference.
+/// x0 : array_like, shape (n,), optional
+///     The initial state (default 0.1 in every state, as for a plant file without x0).
+/// seed : int, optional
+///     The noise seed (ChaCha8, as the CLI's ``--seed``); None: noise-free.
+///
+/// Returns
+/// -------
+/// dict
+///     ``t`` (N + 1,), ``x``, ``xhat`` (the estimate u[k] used), ``xi`` (integrators),
+///     ``y`` (measured), ``r``, ``u`` (commanded), ``u_applied`` (saturated),
+///     ``y_tracked`` (noise-free tracked outputs), each (N + 1) rows; ``metrics`` (tracking
+///     error RMS and max, overshoot, settling time, peak inputs, saturated fraction).
+#[pyfunction]
+#[pyo3(signature = (A, B, W, C, V, Ts, K, r=None, *, steps=None, D=None, track=None, form="current", u_max=None, x0=None, seed=None))]
+#[allow(non_snake_case, clippy::too_many_arguments)]
+fn closed_loop<'py>(
+    py: Python<'py>,
+    A: Bound<'py, PyAny>,
+    B: Bound<'py, PyAny>,
+    W: Bound<'py, PyAny>,
+    C: Bound<'py, PyAny>,
+    V: Bound<'py, PyAny>,
+    Ts: f64,
+    K: Bound<'py, PyAny>,
+    r: Option<Bound<'py, PyAny>>,
+    steps: Option<usize>,
+    D: Option<Bound<'py, PyAny>>,
+    track: Option<Vec<usize>>,
+    form: &str,
+    u_max: Option<Bound<'py, PyAny>>,
+    x0: Option<Bound<'py, PyAny>>,
+    seed: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (a, b, c, k) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?, matrix("K", &K)?);
+    let (w, v) = (noise(&W)?, noise(&V)?);
+    let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
+    let outputs = track.unwrap_or_default();
+    let reference = match (r.filter(|x| !x.is_none()), steps) {
+        (Some(r), None) => {
+            let m = promoted("r", &r)?;
+            // A 1-D reference of one tracked output is one column, not python-control's row.
+            match m.nrows() == 1 && outputs.len() == 1 {
+                true => m.transpose(),
+                false => m,
+            }
+        }
+        (None, Some(n)) if outputs.is_empty() => DMatrix::zeros(n + 1, 0),
+        _ => {
+            return Err(errors::argument(
+                py,
+                "closed_loop: give r (one column per tracked output) or, without track, steps".to_string(),
+            ))
+        }
+    };
+    let limits = core::LimitArgs {
+        u_max: u_max
+            .filter(|x| !x.is_none())
+            .map(|x| vector("u_max", &x))
+            .transpose()?,
+        x0: x0
+            .filter(|x| !x.is_none())
+            .map(|x| vector("x0", &x))
+            .transpose()?
+            .map(|x| vec![x]),
+        ..Default::default()
+    };
+    let form = form.to_string();
+    let (run, metrics) = errors::run(py, move || {
+        let (plant, ctrl) = core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, &limits)?;
+        core::closed_loop(&plant, &ctrl, &reference, seed)
+    })?;
+    let out = PyDict::new(py);
+    let t = DMatrix::from_fn(run.states.nrows(), 1, |i, _| i as f64 * run.sample_time);
+    out.set_item("t", array2(py, &t).call_method1("reshape", (t.nrows(),))?)?;
+    for (name, m) in [
+        ("x", &run.states),
+        ("xhat", &run.estimates),
+        ("xi", &run.integrators),
+        ("y", &run.measured),
+        ("r", &run.reference),
+        ("u", &run.commanded),
+        ("u_applied", &run.applied),
+        ("y_tracked", &run.tracked),
+    ] {
+        out.set_item(name, array2(py, m))?;
+    }
+    let doc = serde_json::to_value(&metrics).map_err(|e| errors::argument(py, e.to_string()))?;
+    out.set_item("metrics", json(py, &doc)?)?;
+    Ok(out.into_any())
 }
 
 /// Read and validate a plant file (``ngdctl plant check``'s rules).
@@ -1404,6 +1514,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(margins, m)?)?;
     m.add_function(wrap_pyfunction!(dlqe, m)?)?;
     m.add_function(wrap_pyfunction!(controller, m)?)?;
+    m.add_function(wrap_pyfunction!(closed_loop, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_for_test, m)?)?;
     m.add_class::<Design>()?;
     m.add_class::<Plant>()?;
@@ -1428,6 +1539,7 @@ fn ngdctl_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "margins",
         "dlqe",
         "controller",
+        "closed_loop",
         "Design",
         "Plant",
         "SweepPoint",

@@ -76,3 +76,35 @@ def test_bad_arguments_are_usage_errors(qube):
         ngdctl.controller(qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, np.zeros((1, 3)))
     with pytest.raises(ngdctl.UsageError, match="no row 5"):
         ngdctl.controller(qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, K, track=[5])
+
+
+def test_closed_loop_matches_python_control_without_noise_or_saturation(qube):
+    """ngdctl.closed_loop (noise-free, no limit) = control.forced_response of the same
+    interconnection built from ngdctl.controller's StateSpace, sample by sample."""
+    Az, Bz, _ = ngdctl.augment(qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, outputs=[0])
+    Kz, _, _ = ngdctl.lqr(Az, Bz, np.diag([1, 1, 1, 1, 100.0]), 1.0, sign="ngdctl")
+    N = 400
+    r = np.where(np.arange(N + 1) % 200 < 100, 0.5, -0.5)
+    x0 = np.array([0.0, 0.1, 0.0, 0.0])
+    run = ngdctl.closed_loop(qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, Kz, r, track=[0], x0=x0)
+    ctrl = ngdctl.controller(qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, Kz, track=[0])
+    Acl, Bcl = closed_loop(qube, ctrl, 2)
+    loop = control.ss(Acl, Bcl, np.eye(9), 0, qube.Ts)
+    resp = control.forced_response(loop, T=run["t"], U=r, X0=np.concatenate([x0, np.zeros(5)]))
+    assert run["x"].shape == (N + 1, 4) and run["r"][:, 0].tolist() == r.tolist()
+    assert np.abs(run["x"] - resp.states[:4].T).max() < 1e-9
+    assert np.array_equal(run["u"], run["u_applied"]) and run["metrics"]["saturated_fraction"] == 0.0
+
+
+def test_closed_loop_saturates_and_is_reproducible_from_its_seed(qube):
+    K, _, _ = ngdctl.lqr(qube.A, qube.B, 5000 * np.eye(4), 0.001, sign="ngdctl")
+    args = (qube.A, qube.B, qube.W, QUBE_C, QUBE_V, qube.Ts, K)
+    a = ngdctl.closed_loop(*args, steps=300, u_max=1.0, x0=[0, 0.1, 0, 0], seed=3)
+    b = ngdctl.closed_loop(*args, steps=300, u_max=1.0, x0=[0, 0.1, 0, 0], seed=3)
+    c = ngdctl.closed_loop(*args, steps=300, u_max=1.0, x0=[0, 0.1, 0, 0], seed=4)
+    assert np.array_equal(a["y"], b["y"]) and not np.array_equal(a["y"], c["y"])
+    assert np.abs(a["u_applied"]).max() <= 1.0 < np.abs(a["u"]).max()
+    assert np.array_equal(np.clip(a["u"], -1, 1), a["u_applied"])
+    assert 0 < a["metrics"]["saturated_fraction"] < 1
+    with pytest.raises(ngdctl.ArgumentError, match="give r"):
+        ngdctl.closed_loop(*args)
