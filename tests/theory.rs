@@ -469,9 +469,15 @@ fn g_the_step_size_table_is_what_the_commands_print() {
             .unwrap_or_else(|| panic!("{folder}"));
         for (cell, column) in [(1, "spectral_radius"), (2, "disk_margin"), (4, "phase_margin_deg")] {
             let (doc, got): (f64, f64) = (number(&q[cell]), row[col(column)].parse().unwrap());
-            // Half a unit of the last digit the page quotes.
+            // Half a unit of the last digit the page quotes; a feasible design is whichever
+            // point the solver's path reaches (theory (f)), and that path moves with the BLAS
+            // (with OpenBLAS the disk margin at α = 0.018 is 0.701718): 1e-4 relative there.
             let digits = q[cell].trim_end_matches('°').split('.').nth(1).map_or(0, str::len) as i32;
-            let tol = 0.5 * 10f64.powi(-digits) * (1.0 + 1e-9);
+            let quoted_digits = 0.5 * 10f64.powi(-digits) * (1.0 + 1e-9);
+            let tol = match label.starts_with("NGD feasible") {
+                true => quoted_digits.max(1e-4 * got.abs()),
+                false => quoted_digits,
+            };
             assert!((doc - got).abs() <= tol, "{label} {column}: page {doc}, command {got}");
         }
     }
