@@ -118,6 +118,27 @@ fn measured_plant(
     plant::validate(spec, ARRAY_ORIGIN)
 }
 
+/// The arrays of an output-feedback controller call: the plant x[k+1] = A x + B u + w
+/// (w ~ N(0, W)), its outputs y = C x + D u + v (v ~ N(0, V)), Ts and the gain K.
+pub struct ControllerData {
+    /// A (n×n).
+    pub a: DMatrix<f64>,
+    /// B (n×m).
+    pub b: DMatrix<f64>,
+    /// W.
+    pub w: Noise,
+    /// C (p×n).
+    pub c: DMatrix<f64>,
+    /// D (p×m; None: zero).
+    pub d: Option<DMatrix<f64>>,
+    /// V.
+    pub v: Noise,
+    /// Ts in seconds.
+    pub ts: f64,
+    /// K, u = K x (or the augmented [K_x, K_i]).
+    pub k: DMatrix<f64>,
+}
+
 /// The complete output-feedback controller (`ngdctl::controller::Realisation`) of the plant
 /// (A, B, W, C, D, V) at `ts` with the steady-state Kalman filter of `kalman::design`, in the
 /// estimator form `form` ("current" or "predictor"), saturating at `limits.u_max` (None:
@@ -125,20 +146,24 @@ fn measured_plant(
 /// with `outputs` empty, u = K x̂; with K of m×(n + t) for the t rows `outputs`, integral
 /// action u = K_x x̂ + K_i ξ (K = [K_x, K_i], MATLAB lqi's integrator); with K of m×n and
 /// `outputs`, the feedforward u = K x̂ + N̄ r (`tracking::feedforward`).
-#[allow(clippy::too_many_arguments)]
 pub fn controller(
-    plant: (&DMatrix<f64>, &DMatrix<f64>, &Noise),
-    measurement: (&DMatrix<f64>, Option<&DMatrix<f64>>, &Noise),
-    ts: f64,
-    k: &DMatrix<f64>,
+    data: &ControllerData,
     outputs: &[usize],
     form: &str,
     limits: &LimitArgs,
 ) -> Result<(Plant, ngdctl::controller::Realisation)> {
     use ngdctl::controller::{EstimatorForm, Realisation, Tracking};
-    let (a, b, w) = plant;
-    let (c, d, v) = measurement;
-    let plant = with_limits(measured_plant(a, b, w, c, d, v, ts)?, limits)?;
+    let ControllerData {
+        a,
+        b,
+        w,
+        c,
+        d,
+        v,
+        ts,
+        k,
+    } = data;
+    let plant = with_limits(measured_plant(a, b, w, c, d.as_ref(), v, *ts)?, limits)?;
     check_rows(&plant, outputs)?;
     let form = match form {
         "current" => EstimatorForm::Current,

@@ -1243,6 +1243,26 @@ fn dlqe<'py>(
     ))
 }
 
+/// The arrays of ``controller`` and ``closed_loop``: [A, B, W, C, V, K] (W and V a matrix or
+/// a scalar), the optional D, and Ts.
+#[allow(non_snake_case)]
+fn controller_data(
+    [A, B, W, C, V, K]: [&Bound<'_, PyAny>; 6],
+    D: Option<Bound<'_, PyAny>>,
+    ts: f64,
+) -> PyResult<core::ControllerData> {
+    Ok(core::ControllerData {
+        a: matrix("A", A)?,
+        b: matrix("B", B)?,
+        w: noise(W)?,
+        c: matrix("C", C)?,
+        d: D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?,
+        v: noise(V)?,
+        ts,
+        k: matrix("K", K)?,
+    })
+}
+
 /// The complete discrete output-feedback controller as a ``control.StateSpace``.
 ///
 /// Kalman filter (the steady-state filter of ``dlqe``, current or predictor form) + optional
@@ -1300,9 +1320,7 @@ fn controller<'py>(
     form: &str,
     u_max: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (a, b, c, k) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?, matrix("K", &K)?);
-    let (w, v) = (noise(&W)?, noise(&V)?);
-    let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
+    let data = controller_data([&A, &B, &W, &C, &V, &K], D, Ts)?;
     let limits = core::LimitArgs {
         u_max: u_max
             .filter(|x| !x.is_none())
@@ -1312,9 +1330,7 @@ fn controller<'py>(
     };
     let outputs = track.unwrap_or_default();
     let form = form.to_string();
-    let (_, r) = errors::run(py, move || {
-        core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, &limits)
-    })?;
+    let (_, r) = errors::run(py, move || core::controller(&data, &outputs, &form, &limits))?;
     let control = py.import("control")?;
     control.call_method1(
         "ss",
@@ -1377,9 +1393,7 @@ fn closed_loop<'py>(
     x0: Option<Bound<'py, PyAny>>,
     seed: Option<u64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (a, b, c, k) = (matrix("A", &A)?, matrix("B", &B)?, matrix("C", &C)?, matrix("K", &K)?);
-    let (w, v) = (noise(&W)?, noise(&V)?);
-    let d = D.filter(|x| !x.is_none()).map(|x| matrix("D", &x)).transpose()?;
+    let data = controller_data([&A, &B, &W, &C, &V, &K], D, Ts)?;
     let outputs = track.unwrap_or_default();
     let reference = match (r.filter(|x| !x.is_none()), steps) {
         (Some(r), None) => {
@@ -1412,7 +1426,7 @@ fn closed_loop<'py>(
     };
     let form = form.to_string();
     let (run, metrics) = errors::run(py, move || {
-        let (plant, ctrl) = core::controller((&a, &b, &w), (&c, d.as_ref(), &v), Ts, &k, &outputs, &form, &limits)?;
+        let (plant, ctrl) = core::controller(&data, &outputs, &form, &limits)?;
         core::closed_loop(&plant, &ctrl, &reference, seed)
     })?;
     let out = PyDict::new(py);
